@@ -1,0 +1,33 @@
+# add_generated_model(<name> MODEL <model.toml> [OUTPUT_DIR <dir>])
+#
+# Builds the kernels of one model as the static library ossicle_model_<name>. The
+# kernels live in <dir>/<name>.{hpp,cpp} (default: generated/ in the source tree, where
+# they are committed). The build regenerates them when the model file or the generator
+# changes; the generator rewrites a file only when its content changes, so an
+# up-to-date tree is left untouched (and the drift test checks it is up to date).
+function(add_generated_model name)
+  cmake_parse_arguments(ARG "" "MODEL;OUTPUT_DIR" "" ${ARGN})
+  if(NOT ARG_OUTPUT_DIR)
+    set(ARG_OUTPUT_DIR ${PROJECT_SOURCE_DIR}/generated)
+  endif()
+  file(RELATIVE_PATH model_name ${PROJECT_SOURCE_DIR} ${ARG_MODEL})
+  set(stamp ${CMAKE_CURRENT_BINARY_DIR}/${name}.generated.stamp)
+  add_custom_command(
+    OUTPUT ${stamp}
+    BYPRODUCTS ${ARG_OUTPUT_DIR}/${name}.hpp ${ARG_OUTPUT_DIR}/${name}.cpp
+               ${ARG_OUTPUT_DIR}/${name}.eqs.txt
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${ARG_OUTPUT_DIR}
+    COMMAND $<TARGET_FILE:ossicle-generate> ${model_name} --out ${ARG_OUTPUT_DIR} --quiet
+    COMMAND ${CMAKE_COMMAND} -E touch ${stamp}
+    DEPENDS ${ARG_MODEL} ossicle-generate
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    COMMENT "Deriving and emitting model ${name}"
+    VERBATIM)
+  add_custom_target(ossicle_generate_${name} DEPENDS ${stamp})
+  add_library(ossicle_model_${name} STATIC ${ARG_OUTPUT_DIR}/${name}.cpp)
+  add_dependencies(ossicle_model_${name} ossicle_generate_${name})
+  target_include_directories(ossicle_model_${name} PUBLIC ${ARG_OUTPUT_DIR}
+                                                          ${PROJECT_SOURCE_DIR}/runtime/include)
+  set_target_properties(ossicle_model_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  ossicle_warnings(ossicle_model_${name})
+endfunction()

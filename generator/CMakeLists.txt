@@ -1,0 +1,15 @@
+# The generator library (GiNaC-based derivation and emission) and its program.
+configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.hpp @ONLY)
+
+add_library(ossicle_generator STATIC
+  chain.cpp constraints.cpp derivation.cpp emit.cpp equations.cpp evaluator.cpp
+  kinematics.cpp model.cpp model_file.cpp program.cpp system.cpp units.cpp write_files.cpp)
+target_include_directories(ossicle_generator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                                                    ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(ossicle_generator PUBLIC PkgConfig::GINAC Eigen3::Eigen Boost::headers
+                                               tomlplusplus::tomlplusplus)
+ossicle_warnings(ossicle_generator)
+
+add_executable(ossicle-generate main.cpp)
+target_link_libraries(ossicle-generate PRIVATE ossicle_generator)
+ossicle_warnings(ossicle-generate)

@@ -1,0 +1,85 @@
+#include "evaluator.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace ossicle {
+
+using GiNaC::ex;
+
+void Evaluator::bind(const GiNaC::symbol& s, double value) {
+  bindings_[s] = value;
+  std::fill(known_.begin(), known_.end(), false);
+}
+
+double Evaluator::operator()(const ex& e) {
+  if (values_.size() < program_.size()) {
+    values_.resize(program_.size());
+    known_.resize(program_.size(), false);
+  }
+  for (const std::size_t k : program_.closure({e})) {
+    if (known_[k]) continue;
+    values_[k] = eval(program_.temporary(k).definition);
+    known_[k] = true;
+  }
+  return eval(e);
+}
+
+double Evaluator::eval(const ex& e) const {
+  using namespace GiNaC;
+  if (is_a<numeric>(e)) return ex_to<numeric>(e).to_double();
+  if (is_a<symbol>(e)) {
+    const long k = program_.index_of(e);
+    if (k >= 0) return values_[static_cast<std::size_t>(k)];
+    const auto it = bindings_.find(e);
+    if (it == bindings_.end())
+      throw std::runtime_error("Evaluator: no value bound for symbol '" +
+                               ex_to<symbol>(e).get_name() + "'");
+    return it->second;
+  }
+  if (is_a<add>(e)) {
+    double s = 0;
+    for (std::size_t i = 0; i < e.nops(); ++i) s += eval(e.op(i));
+    return s;
+  }
+  if (is_a<mul>(e)) {
+    double p = 1;
+    for (std::size_t i = 0; i < e.nops(); ++i) p *= eval(e.op(i));
+    return p;
+  }
+  if (is_a<power>(e)) {
+    const double b = eval(e.op(0));
+    const ex& x = e.op(1);
+    if (is_a<numeric>(x) && ex_to<numeric>(x).is_integer()) {
+      const long n = ex_to<numeric>(x).to_long();
+      return std::pow(b, static_cast<double>(n));
+    }
+    return std::pow(b, eval(x));
+  }
+  if (is_a<function>(e)) {
+    const std::string name = ex_to<function>(e).get_name();
+    const double a = eval(e.op(0));
+    if (name == "sin") return std::sin(a);
+    if (name == "cos") return std::cos(a);
+    if (name == "tan") return std::tan(a);
+    if (name == "exp") return std::exp(a);
+    if (name == "log") return std::log(a);
+    if (name == "abs") return std::fabs(a);
+    if (name == "asin") return std::asin(a);
+    if (name == "acos") return std::acos(a);
+    if (name == "atan") return std::atan(a);
+    if (name == "sinh") return std::sinh(a);
+    if (name == "cosh") return std::cosh(a);
+    if (name == "tanh") return std::tanh(a);
+    if (name == "csgn") return a > 0 ? 1.0 : (a < 0 ? -1.0 : 0.0);
+    if (name == "step") return a > 0 ? 1.0 : (a < 0 ? 0.0 : 0.5);
+    throw std::runtime_error("Evaluator: function '" + name + "' is not supported");
+  }
+  throw std::runtime_error("Evaluator: cannot evaluate '" + [&] {
+    std::ostringstream s;
+    s << e;
+    return s.str();
+  }() + "'");
+}
+
+}  // namespace ossicle

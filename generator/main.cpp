@@ -1,0 +1,140 @@
+// ossicle-generate: reads a model file, derives its equations of motion by Kane's
+// method and by Lagrange's, checks that they agree, and writes the C++ kernels and the
+// printed linear equations. Nothing is written unless every step succeeds.
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <string>
+
+#include "chain.hpp"
+#include "derivation.hpp"
+#include "emit.hpp"
+#include "errors.hpp"
+#include "model_file.hpp"
+#include "version.hpp"
+#include "write_files.hpp"
+
+namespace {
+
+void usage(std::ostream& out) {
+  out << "usage: ossicle-generate MODEL.toml [options]\n"
+         "       ossicle-generate --chain N [options]   (the benchmark chain)\n"
+         "options:\n"
+         "  --out DIR        write DIR/<model>.hpp, .cpp and .eqs.txt (default: do not write)\n"
+         "  --source-name S  the model file's name as the banner shows it (default: as given)\n"
+         "  --states N       random states for the Kane/Lagrange cross-check (default 20)\n"
+         "  --tolerance X    relative tolerance of the cross-check (default 1e-10)\n"
+         "  --symbolic       also check Kane − Lagrange = 0 symbolically (small models)\n"
+         "  --print          print the linear equations to stdout\n"
+         "  --quiet          print nothing but errors\n";
+}
+
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace ossicle;
+  std::string model_path, out_dir, source_name;
+  int chain = 0, states = 20;
+  double tolerance = 1e-10;
+  bool symbolic = false, print = false, quiet = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::cerr << "ossicle-generate: " << a << " needs a value\n";
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    try {
+      if (a == "--out") out_dir = value();
+      else if (a == "--source-name") source_name = value();
+      else if (a == "--states") states = std::stoi(value());
+      else if (a == "--tolerance") tolerance = std::stod(value());
+      else if (a == "--chain") chain = std::stoi(value());
+      else if (a == "--symbolic") symbolic = true;
+      else if (a == "--print") print = true;
+      else if (a == "--quiet") quiet = true;
+      else if (a == "--help" || a == "-h") { usage(std::cout); return 0; }
+      else if (!a.empty() && a[0] == '-') {
+        std::cerr << "ossicle-generate: unknown option " << a << "\n";
+        usage(std::cerr);
+        return 2;
+      } else if (model_path.empty()) model_path = a;
+      else {
+        std::cerr << "ossicle-generate: more than one model file given\n";
+        return 2;
+      }
+    } catch (const std::exception&) {
+      std::cerr << "ossicle-generate: " << a << ": not a number\n";
+      return 2;
+    }
+  }
+  if (model_path.empty() == (chain == 0)) {
+    usage(std::cerr);
+    return 2;
+  }
+  try {
+    const auto t0 = std::chrono::steady_clock::now();
+    const ModelDef def = chain ? make_chain(chain) : read_model_file(model_path);
+    const System sys(def);
+    Derivation d(sys);
+    const auto t1 = std::chrono::steady_clock::now();
+    const CrossCheck check = cross_check(d, states, 20261214u, symbolic);
+    const double check_s = since(t1);
+    if (!quiet) {
+      std::cout << "model " << sys.name() << ": " << d.size() << " coordinates, "
+                << sys.bodies.size() << " bodies, " << sys.particles.size() << " particles\n";
+      for (const auto& r : d.elimination().report) std::cout << "  eliminated " << r << "\n";
+      std::cout << "  derived: kinematics " << d.timings().kinematics_s << " s, Kane "
+                << d.timings().kane_s << " s, Lagrange " << d.timings().lagrange_s << " s ("
+                << d.program().size() << " intermediate quantities)\n"
+                << "  Kane vs Lagrange at " << check.states << " random states: mass matrix "
+                << check.max_relative_mass << ", forcing " << check.max_relative_forcing
+                << " (relative); symbolic: " << check.symbolic << "\n";
+    }
+    if (!check.passed(tolerance)) {
+      std::cerr << def.source_file << ": Kane's and Lagrange's equations disagree (mass matrix "
+                << check.max_relative_mass << ", forcing " << check.max_relative_forcing
+                << ", symbolic " << check.symbolic << "; tolerance " << tolerance
+                << "); nothing written\n";
+      return 1;
+    }
+    const auto t2 = std::chrono::steady_clock::now();
+    const Linearization lin = linearize(d);
+    EmitOptions options;
+    options.generator_version = OSSICLE_VERSION;
+    options.source_name = source_name.empty() ? (chain ? "make_chain(" + std::to_string(chain) + ")" : model_path) : source_name;
+    const EmittedModel emitted = emit_model(d, lin, options);
+    const double emit_s = since(t2);
+    if (!quiet) {
+      std::cout << "  cross-check " << check_s << " s, linearize and emit " << emit_s
+                << " s, total " << since(t0) << " s\n";
+      for (const KernelStats& s : emitted.stats)
+        if (s.name == "mass_matrix" || s.name == "forcing")
+          std::cout << "  " << s.name << ": " << s.operations() << " operations ("
+                    << s.additions << " +, " << s.multiplications << " *, " << s.divisions
+                    << " /, " << s.calls << " calls) in " << s.statements << " statements\n";
+    }
+    if (print) std::cout << "\n" << emitted.equations;
+    if (!out_dir.empty()) {
+      const std::string base = out_dir + "/" + sys.name();
+      const int changed = update_files({{base + ".hpp", emitted.header},
+                                        {base + ".cpp", emitted.source},
+                                        {base + ".eqs.txt", emitted.equations}});
+      if (!quiet) std::cout << "  wrote " << changed << " changed file(s) to " << out_dir << "\n";
+    }
+    return 0;
+  } catch (const ModelError& e) {
+    std::cerr << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << (model_path.empty() ? "ossicle-generate" : model_path) << ": " << e.what() << "\n";
+    return 1;
+  }
+}
