@@ -1,1 +1,22 @@
+# Benchmarks print medians and ratios against baselines measured in the same run; they
+# assert nothing about time. Run: build/bench/bench_chain (see its --help).
+set(OSSICLE_BENCH_LINKS "2;4;6;10" CACHE STRING "Chain sizes whose kernels the benchmark compiles")
+find_package(nlohmann_json 3 REQUIRED)
 
+set(registry ${CMAKE_CURRENT_BINARY_DIR}/bench_chains.inc)
+set(lines "")
+foreach(links ${OSSICLE_BENCH_LINKS})
+  add_generated_model(chain_${links} CHAIN ${links} OUTPUT_DIR ${PROJECT_BINARY_DIR}/bench_kernels)
+  list(APPEND chain_libs ossicle_model_chain_${links})
+  string(APPEND lines "extern \"C\" const ossicle_model* ossicle_model_chain_${links}(void);\n")
+  string(APPEND entries "  {${links}, ossicle_model_chain_${links}},\n")
+endforeach()
+file(WRITE ${registry}.tmp "${lines}static const struct { int links; const ossicle_model* (*model)(void); } compiled_chains[] = {\n${entries}};\n")
+configure_file(${registry}.tmp ${registry} COPYONLY)
+
+add_executable(bench_chain bench_chain.cpp)
+target_include_directories(bench_chain PRIVATE ${CMAKE_CURRENT_BINARY_DIR}
+                                               ${PROJECT_SOURCE_DIR}/runtime/include)
+target_link_libraries(bench_chain PRIVATE ossicle_generator nlohmann_json::nlohmann_json ${chain_libs})
+target_compile_definitions(bench_chain PRIVATE OSSICLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+ossicle_warnings(bench_chain)

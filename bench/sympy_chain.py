@@ -136,8 +136,12 @@ def load_state(path, n_links, params):
     return [float(x) for x in qv], [float(x) for x in uv], values
 
 
-def evaluate(q, u, M, F, params, qv, uv, pvals):
-    """Numeric M and F at one state; returns (M, F, setup_s, eval_s)."""
+def evaluate(q, u, M, F, params, qv, uv, pvals, time_reps=0):
+    """Numeric M and F at one state; returns (M, F, setup_s, eval_s, float_us).
+
+    float_us: with time_reps > 0, the median time of one float evaluation of M and
+    F through lambdify(modules="math") -- what a sympy user's simulation would call
+    per right-hand side (without even the linear solve) -- else None."""
     t0 = time.perf_counter()
     # lambdify wants plain symbols, not q_i(t); derivatives are already gone.
     qs = sm.symbols(f"qs0:{len(q)}", real=True)
@@ -164,7 +168,21 @@ def evaluate(q, u, M, F, params, qv, uv, pvals):
         Mout = [[float(Mn[i, j]) for j in range(Mn.cols)]
                 for i in range(Mn.rows)]
         Fout = [float(Fn[i, 0]) for i in range(Fn.rows)]
-    return Mout, Fout, setup_s, time.perf_counter() - t0
+    eval_s = time.perf_counter() - t0
+    float_us = None
+    if time_reps > 0:
+        gM = sm.lambdify(args, list(Mp), modules="math", cse=True)
+        gF = sm.lambdify(args, list(Fp), modules="math", cse=True)
+        xf = list(qv) + list(uv) + [pvals[nm] for nm in names]
+        samples = []
+        for _ in range(5):
+            t1 = time.perf_counter()
+            for _ in range(time_reps):
+                gM(*xf)
+                gF(*xf)
+            samples.append((time.perf_counter() - t1) / time_reps * 1e6)
+        float_us = sorted(samples)[2]
+    return Mout, Fout, setup_s, eval_s, float_us
 
 
 def main():
@@ -173,6 +191,8 @@ def main():
     ap.add_argument("--state", help="JSON with q, u (and parameters)")
     ap.add_argument("--timeout", type=float, default=None,
                     help="give up if the derivation takes longer (s)")
+    ap.add_argument("--time-eval", type=int, default=0, metavar="REPS",
+                    help="also time float evaluation of M and F (REPS calls x 5)")
     args = ap.parse_args()
     if args.links < 1:
         ap.error("--links must be >= 1")
@@ -202,8 +222,11 @@ def main():
            "sympy_version": sm.__version__, "derive_s": derive_s}
     if state is not None:
         F = add_springs_dampers(n_links, params, q, u, F)
-        Mn, Fn, setup_s, eval_s = evaluate(q, u, M, F, params, *state)
+        Mn, Fn, setup_s, eval_s, float_us = evaluate(
+            q, u, M, F, params, *state, time_reps=args.time_eval)
         out.update(eval_setup_s=setup_s, eval_s=eval_s, M=Mn, F=Fn)
+        if float_us is not None:
+            out.update(float_eval_us=float_us)
     print(json.dumps(out))
 
 

@@ -1,4 +1,5 @@
 # add_generated_model(<name> MODEL <model.toml> [OUTPUT_DIR <dir>])
+# add_generated_model(<name> CHAIN <links> OUTPUT_DIR <dir>)   (the benchmark chain)
 #
 # Builds the kernels of one model as the static library ossicle_model_<name>. The
 # kernels live in <dir>/<name>.{hpp,cpp} (default: generated/ in the source tree, where
@@ -6,20 +7,27 @@
 # changes; the generator rewrites a file only when its content changes, so an
 # up-to-date tree is left untouched (and the drift test checks it is up to date).
 function(add_generated_model name)
-  cmake_parse_arguments(ARG "" "MODEL;OUTPUT_DIR" "" ${ARGN})
+  cmake_parse_arguments(ARG "" "MODEL;CHAIN;OUTPUT_DIR" "" ${ARGN})
   if(NOT ARG_OUTPUT_DIR)
     set(ARG_OUTPUT_DIR ${PROJECT_SOURCE_DIR}/generated)
   endif()
-  file(RELATIVE_PATH model_name ${PROJECT_SOURCE_DIR} ${ARG_MODEL})
+  if(ARG_CHAIN)
+    set(input --chain ${ARG_CHAIN})
+    set(depends ossicle-generate)
+  else()
+    file(RELATIVE_PATH model_name ${PROJECT_SOURCE_DIR} ${ARG_MODEL})
+    set(input ${model_name})
+    set(depends ${ARG_MODEL} ossicle-generate)
+  endif()
   set(stamp ${CMAKE_CURRENT_BINARY_DIR}/${name}.generated.stamp)
   add_custom_command(
     OUTPUT ${stamp}
     BYPRODUCTS ${ARG_OUTPUT_DIR}/${name}.hpp ${ARG_OUTPUT_DIR}/${name}.cpp
                ${ARG_OUTPUT_DIR}/${name}.eqs.txt
     COMMAND ${CMAKE_COMMAND} -E make_directory ${ARG_OUTPUT_DIR}
-    COMMAND $<TARGET_FILE:ossicle-generate> ${model_name} --out ${ARG_OUTPUT_DIR} --quiet
+    COMMAND $<TARGET_FILE:ossicle-generate> ${input} --out ${ARG_OUTPUT_DIR} --quiet
     COMMAND ${CMAKE_COMMAND} -E touch ${stamp}
-    DEPENDS ${ARG_MODEL} ossicle-generate
+    DEPENDS ${depends}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
     COMMENT "Deriving and emitting model ${name}"
     VERBATIM)

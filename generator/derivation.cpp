@@ -45,7 +45,14 @@ Linearization linearize(Derivation& d) {
   rest.emplace(sys.time, 0);
   for (std::size_t i = 0; i < n; ++i) rest.emplace(k.u(i), 0);
   for (const Input& in : sys.inputs) rest.emplace(in.symbol, 0);
-  const auto& F = d.kane().forcing;
+  // The velocity terms Σ[i,lm] u_l u_m are quadratic in u, so neither they nor their
+  // q-derivatives survive at u = 0: only the applied forces need differentiating (far
+  // smaller kernels). With explicit time in the kinematics the velocity terms also hold
+  // ∂/∂t parts that are not quadratic in u, and the whole F is differentiated.
+  bool rheonomic = false;
+  for (const ex& v : d.kane().velocity_terms)
+    rheonomic = rheonomic || p.dependencies(v).test(0);  // variable 0 is t (kinematics.cpp)
+  const auto& F = rheonomic ? d.kane().forcing : d.kane().applied;
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = 0; j < n; ++j) {
       lin.M.push_back(d.kane().mass_matrix[i * n + j]);

@@ -389,7 +389,12 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
   src << "namespace ossicle::models::" << name << " {\nnamespace {\n"
       << "inline double sign_of(double x) noexcept { return (x > 0) - (x < 0); }\n"
       << "inline double step_of(double x) noexcept { return x > 0 ? 1.0 : (x < 0 ? 0.0 : 0.5); }\n"
-      << "}  // namespace\n\n";
+      << "}  // namespace\n\n"
+      << "// Kernels called once per analysis (linearization, Christoffel symbols) are large\n"
+      << "// and cold: optimizing them costs minutes of compile time and saves microseconds.\n"
+      << "#if defined(__clang__)\n#define OSSICLE_COLD __attribute__((cold, optnone))\n"
+      << "#elif defined(__GNUC__)\n#define OSSICLE_COLD __attribute__((cold, optimize(\"O0\")))\n"
+      << "#else\n#define OSSICLE_COLD\n#endif\n\n";
   for (const Kernel& kern : kernels) {
     std::vector<std::pair<ex, std::string>> allowed;
     for (const auto& a : args) {
@@ -417,7 +422,9 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
     } catch (const std::exception& e) {
       throw std::runtime_error("model '" + name + "', kernel " + kern.name + ": " + e.what());
     }
-    src << signature(kern.returns_value ? "double" : "void", kern.name, kern.args, outs) << " {\n"
+    const bool cold = kern.name == "linearized" || kern.name == "christoffel";
+    src << (cold ? "OSSICLE_COLD " : "")
+        << signature(kern.returns_value ? "double" : "void", kern.name, kern.args, outs) << " {\n"
         << body;
     if (kern.returns_value) src << "  return result;\n";
     src << "}\n\n";

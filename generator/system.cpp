@@ -173,7 +173,8 @@ ex System::scalar(const Expression& e, const std::string& what, const Dimension*
     throw ModelError(e.where, "cannot read " + what + " '" + e.text + "': " + x.what());
   }
   const Dimension d = dimension_of(result, e.where);
-  if (expected && d != *expected)
+  // a bare number is taken to be in the coherent unit of whatever is expected
+  if (expected && d != *expected && !GiNaC::is_a<GiNaC::numeric>(result))
     throw ModelError(e.where, what + " '" + e.text + "' has dimension " + d.str() +
                                   "; expected " + expected->str());
   return result;
@@ -211,7 +212,7 @@ Vector System::vector(const Expression& e, const std::string& what,
         for (const symbol& s : uv)
           if (x.has(s))
             throw ModelError(e.where, what + " '" + e.text + "' is not linear in unit vectors");
-      if (expected && !x.is_zero()) {
+      if (expected && !GiNaC::is_a<GiNaC::numeric>(x)) {
         const Dimension d = dimension_of(x, e.where);
         if (d != *expected)
           throw ModelError(e.where, what + " '" + e.text + "' has components of dimension " +
@@ -493,7 +494,7 @@ void System::resolve_bodies() {
       Expression e = d.inertia[i];
       if (e.empty()) e = Expression("0", d.where);
       c[i] = scalar(e, std::string("inertia ") + names[i] + " of body '" + d.name + "'");
-      if (!c[i].is_zero() && dimension_of(c[i], e.where) != inertia)
+      if (!GiNaC::is_a<GiNaC::numeric>(c[i]) && dimension_of(c[i], e.where) != inertia)
         throw ModelError(e.where, std::string("inertia ") + names[i] + " of body '" + d.name +
                                       "' has dimension " + dimension_of(c[i], e.where).str() +
                                       "; expected " + inertia.str());
@@ -553,7 +554,7 @@ void System::resolve_elements() {
     const Dimension k = dimension_of(e.coefficient, d.coefficient.where);
     const Dimension want = damper ? dimensions::power / measure_dim.pow(2) * dimensions::time.pow(2)
                                   : dimensions::energy / measure_dim.pow(2);
-    if (k != want)
+    if (k != want && !GiNaC::is_a<GiNaC::numeric>(e.coefficient))
       throw ModelError(d.coefficient.where,
                        (damper ? "damping '" : "stiffness '") + d.coefficient.text + "' of " +
                            kind + " '" + d.name + "' has dimension " + k.str() + "; expected " +

@@ -1,0 +1,277 @@
+// The generator's benchmark (issue 2): the N-link 3D chain of generator/chain.hpp.
+//  1. derivation: time to derive by each method, to cross-check, to linearize and emit,
+//     and the operation count of the emitted M and F after CSE, for N = 1 … max;
+//  2. the baseline a researcher would otherwise use, measured in the same run:
+//     sympy.physics.mechanics' KanesMethod on the same chain (bench/sympy_chain.py),
+//     its M and F checked against Ossicle's at a random state, and the time ratio;
+//  3. evaluation: time per call of the compiled M, F and one right-hand side
+//     (M u̇ = F solved by Cholesky) against sympy's lambdified float evaluation.
+// Everything printed is a median; nothing is asserted.
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <unistd.h>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "chain.hpp"
+#include "derivation.hpp"
+#include "emit.hpp"
+#include "evaluator.hpp"
+#include "ossicle/model_abi.h"
+#include "version.hpp"
+#include "bench_chains.inc"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// Median seconds per call of f over 11 batches of at least ~10 ms each.
+template <typename F>
+double per_call(F&& f) {
+  int reps = 1;
+  for (;;) {
+    const auto t0 = Clock::now();
+    for (int i = 0; i < reps; ++i) f();
+    if (since(t0) > 0.01) break;
+    reps *= 2;
+  }
+  std::vector<double> s;
+  for (int b = 0; b < 11; ++b) {
+    const auto t0 = Clock::now();
+    for (int i = 0; i < reps; ++i) f();
+    s.push_back(since(t0) / reps);
+  }
+  return median(s);
+}
+
+struct State {
+  std::vector<double> q, u;
+};
+State random_state(int n, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> d(-1, 1);
+  State s;
+  for (int i = 0; i < n; ++i) s.q.push_back(d(rng));
+  for (int i = 0; i < n; ++i) s.u.push_back(d(rng));
+  return s;
+}
+
+struct DerivationRow {
+  int links = 0;
+  double kinematics = 0, kane = 0, lagrange = 0, check = 0, emit = 0, total = 0;
+  std::size_t ops_mass = 0, ops_forcing = 0;
+  double mismatch = 0;
+};
+
+DerivationRow derive_once(int links) {
+  DerivationRow r;
+  r.links = links;
+  const auto t0 = Clock::now();
+  const ossicle::System sys(ossicle::make_chain(links));
+  ossicle::Derivation d(sys);
+  r.kinematics = d.timings().kinematics_s + since(t0) - d.timings().kinematics_s -
+                 d.timings().kane_s - d.timings().lagrange_s;
+  r.kane = d.timings().kane_s;
+  r.lagrange = d.timings().lagrange_s;
+  const auto t1 = Clock::now();
+  const ossicle::CrossCheck c = ossicle::cross_check(d, 20, 7u, false);
+  r.check = since(t1);
+  r.mismatch = std::max(c.max_relative_mass, c.max_relative_forcing);
+  const auto t2 = Clock::now();
+  const ossicle::Linearization lin = ossicle::linearize(d);
+  ossicle::EmitOptions options;
+  options.generator_version = OSSICLE_VERSION;
+  options.source_name = "bench";
+  const ossicle::EmittedModel e = ossicle::emit_model(d, lin, options);
+  r.emit = since(t2);
+  r.total = since(t0);
+  for (const auto& s : e.stats) {
+    if (s.name == "mass_matrix") r.ops_mass = s.operations();
+    if (s.name == "forcing") r.ops_forcing = s.operations();
+  }
+  return r;
+}
+
+// Ossicle's M and F of the chain at a state, from the generator's own derivation.
+void ossicle_values(int links, const State& s, std::vector<double>& M, std::vector<double>& F) {
+  const ossicle::System sys(ossicle::make_chain(links));
+  ossicle::Derivation d(sys);
+  ossicle::Evaluator ev(d.program());
+  for (const auto& p : sys.parameters) ev.bind(p.symbol, p.value);
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    ev.bind(d.kinematics().q(i), s.q[i]);
+    ev.bind(d.kinematics().u(i), s.u[i]);
+  }
+  ev.bind(sys.time, 0);
+  M.clear();
+  F.clear();
+  for (const auto& m : d.kane().mass_matrix) M.push_back(ev(m));
+  for (const auto& f : d.kane().forcing) F.push_back(ev(f));
+}
+
+struct SympyRow {
+  int links = 0;
+  bool done = false;
+  double derive_s = 0, float_eval_us = 0, max_relative = 0;
+};
+
+SympyRow run_sympy(int links, double timeout, const std::string& python) {
+  SympyRow r;
+  r.links = links;
+  const State s = random_state(3 * links, 11u + static_cast<unsigned>(links));
+  const std::string dir = "/tmp/ossicle_bench_" + std::to_string(::getpid());
+  std::system(("mkdir -p " + dir).c_str());
+  const std::string state = dir + "/state.json", out = dir + "/out.json";
+  {
+    std::ofstream f(state);
+    f << nlohmann::json{{"q", s.q}, {"u", s.u}}.dump();
+  }
+  const std::string cmd = python + " " + OSSICLE_SOURCE_DIR "/bench/sympy_chain.py --links " +
+                          std::to_string(links) + " --state " + state + " --timeout " +
+                          std::to_string(timeout) + " --time-eval 20 > " + out;
+  const int rc = std::system(cmd.c_str());
+  std::ifstream in(out);
+  nlohmann::json j;
+  try {
+    in >> j;
+  } catch (const std::exception&) {
+    std::cerr << "  sympy N=" << links << ": no result (exit " << rc << ")\n";
+    return r;
+  }
+  std::system(("rm -rf " + dir).c_str());
+  if (j.value("timeout", false)) return r;
+  r.done = true;
+  r.derive_s = j["derive_s"];
+  r.float_eval_us = j.value("float_eval_us", 0.0);
+  std::vector<double> M, F;
+  ossicle_values(links, s, M, F);
+  double scale_m = 0, diff_m = 0, scale_f = 0, diff_f = 0;
+  const std::size_t n = 3 * static_cast<std::size_t>(links);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t k = 0; k < n; ++k) {
+      const double a = M[i * n + k], b = j["M"][i][k];
+      scale_m = std::max({scale_m, std::fabs(a), std::fabs(b)});
+      diff_m = std::max(diff_m, std::fabs(a - b));
+    }
+    const double a = F[i], b = j["F"][i];
+    scale_f = std::max({scale_f, std::fabs(a), std::fabs(b)});
+    diff_f = std::max(diff_f, std::fabs(a - b));
+  }
+  r.max_relative = std::max(diff_m / scale_m, diff_f / scale_f);
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int max_links = 10, sympy_max = 3;
+  double sympy_timeout = 300, derive_limit = 60;
+  std::string python = "python3";
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&] { return i + 1 < argc ? std::string(argv[++i]) : std::string(); };
+    if (a == "--max-links") max_links = std::stoi(next());
+    else if (a == "--sympy-max") sympy_max = std::stoi(next());
+    else if (a == "--sympy-timeout") sympy_timeout = std::stod(next());
+    else if (a == "--python") python = next();
+    else {
+      std::cout << "usage: bench_chain [--max-links N (10)] [--sympy-max N (3; 0 = skip)]\n"
+                   "                   [--sympy-timeout S (300)] [--python python3]\n";
+      return a == "--help" ? 0 : 2;
+    }
+  }
+
+  std::printf("Ossicle %s: N-link 3D chain (3N coordinates), medians\n\n", OSSICLE_VERSION);
+  std::printf("1. Derivation (seconds; Kane and Lagrange share the kinematics)\n");
+  std::printf("%4s %4s %10s %10s %10s %10s %10s %10s %9s %9s %10s\n", "N", "n", "kinematic",
+              "Kane", "Lagrange", "check", "lin+emit", "total", "ops M", "ops F", "K-L diff");
+  std::map<int, DerivationRow> derived;
+  for (int links = 1; links <= max_links; ++links) {
+    const int repeats = links <= 4 ? 5 : links <= 6 ? 3 : 1;
+    std::vector<DerivationRow> rows;
+    for (int r = 0; r < repeats; ++r) rows.push_back(derive_once(links));
+    auto med = [&](double DerivationRow::*f) {
+      std::vector<double> v;
+      for (const auto& x : rows) v.push_back(x.*f);
+      return median(v);
+    };
+    DerivationRow m = rows[0];
+    m.kinematics = med(&DerivationRow::kinematics);
+    m.kane = med(&DerivationRow::kane);
+    m.lagrange = med(&DerivationRow::lagrange);
+    m.check = med(&DerivationRow::check);
+    m.emit = med(&DerivationRow::emit);
+    m.total = med(&DerivationRow::total);
+    derived[links] = m;
+    std::printf("%4d %4d %10.4f %10.4f %10.4f %10.4f %10.4f %10.4f %9zu %9zu %10.1e\n", links,
+                3 * links, m.kinematics, m.kane, m.lagrange, m.check, m.emit, m.total, m.ops_mass,
+                m.ops_forcing, m.mismatch);
+    std::fflush(stdout);
+    if (m.total > derive_limit) break;
+  }
+
+  std::map<int, SympyRow> sympy;
+  if (sympy_max > 0) {
+    std::printf("\n2. Baseline: sympy.physics.mechanics KanesMethod on the same chain\n");
+    std::printf("%4s %12s %14s %10s %16s\n", "N", "sympy (s)", "Ossicle (s)", "ratio",
+                "max rel. diff");
+    for (int links = 1; links <= sympy_max; ++links) {
+      const SympyRow r = run_sympy(links, sympy_timeout, python);
+      sympy[links] = r;
+      if (!r.done) {
+        std::printf("%4d %12s\n", links, "timed out");
+        break;
+      }
+      // Ossicle's comparable work: kinematics and Kane's method
+      const double ours = derived.count(links) ? derived[links].kinematics + derived[links].kane : NAN;
+      std::printf("%4d %12.3f %14.5f %10.0f %16.1e\n", links, r.derive_s, ours, r.derive_s / ours,
+                  r.max_relative);
+      std::fflush(stdout);
+    }
+  }
+
+  std::printf("\n3. Evaluation of the compiled kernels (microseconds per call)\n");
+  std::printf("%4s %4s %10s %10s %10s %16s %10s\n", "N", "n", "M", "F", "rhs", "sympy M+F", "ratio");
+  for (const auto& c : compiled_chains) {
+    const ossicle_model* m = c.model();
+    const int n = m->n_coordinates;
+    const State s = random_state(n, 5u);
+    std::vector<double> p(m->parameter_defaults, m->parameter_defaults + m->n_parameters);
+    Eigen::MatrixXd M(n, n);
+    Eigen::VectorXd F(n);
+    const double tm = per_call([&] { m->mass_matrix(s.q.data(), p.data(), M.data()); });
+    const double tf = per_call([&] { m->forcing(0, s.q.data(), s.u.data(), p.data(), nullptr, F.data()); });
+    const double tr = per_call([&] {
+      m->mass_matrix(s.q.data(), p.data(), M.data());
+      m->forcing(0, s.q.data(), s.u.data(), p.data(), nullptr, F.data());
+      Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(M);  // in place: no allocation
+      llt.solveInPlace(F);
+    });
+    const auto sy = sympy.find(c.links);
+    if (sy != sympy.end() && sy->second.done && sy->second.float_eval_us > 0) {
+      std::printf("%4d %4d %10.3f %10.3f %10.3f %16.1f %10.0f\n", c.links, n, tm * 1e6, tf * 1e6,
+                  tr * 1e6, sy->second.float_eval_us, sy->second.float_eval_us / (tr * 1e6));
+    } else {
+      std::printf("%4d %4d %10.3f %10.3f %10.3f %16s %10s\n", c.links, n, tm * 1e6, tf * 1e6,
+                  tr * 1e6, "-", "-");
+    }
+  }
+  std::printf("\nrhs = M, F and the Cholesky solve of M u' = F; sympy M+F = lambdify(modules=\"math\",\n"
+              "cse=True) evaluation of M and F alone (no solve), the per-step cost of a sympy user.\n");
+  return 0;
+}
