@@ -30,6 +30,10 @@ Elimination eliminate_constraints(const System& sys) {
       e = k.dot(r, c.along) - c.value;
     }
     h.push_back(program.expand_temporaries(e));
+    if (h.back().has(sys.time))
+      throw ModelError(c.where, "constraint '" + c.name +
+                                    "' depends on time t (directly or through the kinematics); "
+                                    "only constraints h(q) = 0 can eliminate coordinates");
     for (const int q : c.eliminates) unknowns.push_back(q);
   }
   const SourceLocation& where = sys.constraints.front().where;

@@ -49,9 +49,14 @@ Linearization linearize(Derivation& d) {
   // q-derivatives survive at u = 0: only the applied forces need differentiating (far
   // smaller kernels). With explicit time in the kinematics the velocity terms also hold
   // ∂/∂t parts that are not quadratic in u, and the whole F is differentiated.
+  // (A frame turning at a steady rate has no t in its velocity terms, yet they hold
+  // centrifugal and Coriolis parts that are not quadratic in u: ask the kinematics.)
   bool rheonomic = false;
-  for (const ex& v : d.kane().velocity_terms)
-    rheonomic = rheonomic || p.dependencies(v).test(0);  // variable 0 is t (kinematics.cpp)
+  for (std::size_t f = 1; f < sys.frames.size(); ++f)
+    rheonomic = rheonomic || k.resolved(sys.frames[f].amount).has(sys.time);
+  for (const Point& pt : sys.points)
+    for (const auto& [f, c] : pt.position.terms)
+      for (const ex& x : c) rheonomic = rheonomic || k.resolved(x).has(sys.time);
   const auto& F = rheonomic ? d.kane().forcing : d.kane().applied;
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = 0; j < n; ++j) {

@@ -108,6 +108,10 @@ const Mat3& Kinematics::dcm_from_ancestor(int ancestor, int frame) {
 }
 
 const Mat3& Kinematics::dcm(int a, int b) {
+  // a translation frame has the unit vectors (and so the direction cosines) of its
+  // orientation frame
+  a = sys_.frames[static_cast<std::size_t>(a)].orientation;
+  b = sys_.frames[static_cast<std::size_t>(b)].orientation;
   const auto key = std::make_pair(a, b);
   if (const auto it = dcm_.find(key); it != dcm_.end()) return it->second;
   // through the lowest common ancestor: C(a, b) = C(L, a)^T C(L, b), so only the

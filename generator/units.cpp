@@ -83,9 +83,17 @@ Unit parse_unit(const std::string& text, const std::string& system) {
     skip();
     if (i < text.size() && text[i] == '^') {
       ++i;
-      std::size_t used = 0;
-      exponent = std::stoi(text.substr(i), &used);
-      i += used;
+      skip();
+      const std::size_t start = i;
+      if (i < text.size() && (text[i] == '-' || text[i] == '+')) ++i;
+      const std::size_t digits = i;
+      while (i < text.size() && std::isdigit(static_cast<unsigned char>(text[i]))) ++i;
+      if (i == digits)
+        throw std::invalid_argument("expected an integer exponent after '" + name + "^'");
+      if (i - digits > 2)
+        throw std::invalid_argument("exponent '" + text.substr(start, i - start) + "' of '" +
+                                    name + "' is out of range");
+      exponent = std::stoi(text.substr(start, i - start));
     }
     Unit u;
     if (name == "1") {

@@ -31,7 +31,7 @@ std::string source_dir() {
 }
 
 std::string example_path(const std::string& name) {
-  return source_dir() + "/models/examples/" + name;
+  return source_dir() + "/tests/fixtures/" + name;
 }
 
 // The smallest valid model; error tests append to it so that the error is the only one.
@@ -55,7 +55,7 @@ void ExpectError(const std::string& text, int line, std::initializer_list<std::s
 ModelDef Parse(const std::string& text) { return parse_model_text(text, "model.toml"); }
 
 TEST(ModelFile, ExampleRoundTrip) {
-  const std::string path = example_path("cart_pendulum.toml");
+  const std::string path = example_path("schema_tour.toml");
   const ModelDef m = read_model_file(path);
 
   std::ifstream in(path, std::ios::binary);
@@ -394,7 +394,7 @@ TEST(ModelFile, DuplicateNamesWithinSection) {
 // Whatever the text, the reader either returns a model or throws ModelError: every prefix of
 // the example stands in for the half-written files an editor or a fuzzer would send.
 TEST(ModelFile, EveryPrefixOfExampleIsHandled) {
-  std::ifstream in(example_path("cart_pendulum.toml"), std::ios::binary);
+  std::ifstream in(example_path("schema_tour.toml"), std::ios::binary);
   ASSERT_TRUE(in);
   std::stringstream buf;
   buf << in.rdbuf();
