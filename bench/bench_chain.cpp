@@ -179,7 +179,7 @@ SympyRow run_sympy(int links, double timeout, const std::string& python) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int max_links = 10, sympy_max = 3;
+  int max_links = 30, sympy_max = 3;  // past N = 10 only while a derivation stays under a minute
   double sympy_timeout = 300, derive_limit = 60;
   std::string python = "python3";
   for (int i = 1; i < argc; ++i) {
@@ -190,7 +190,7 @@ int main(int argc, char** argv) {
     else if (a == "--sympy-timeout") sympy_timeout = std::stod(next());
     else if (a == "--python") python = next();
     else {
-      std::cout << "usage: bench_chain [--max-links N (10)] [--sympy-max N (3; 0 = skip)]\n"
+      std::cout << "usage: bench_chain [--max-links N (30)] [--sympy-max N (3; 0 = skip)]\n"
                    "                   [--sympy-timeout S (300)] [--python python3]\n";
       return a == "--help" ? 0 : 2;
     }
@@ -254,10 +254,10 @@ int main(int argc, char** argv) {
     std::vector<double> p(m->parameter_defaults, m->parameter_defaults + m->n_parameters);
     Eigen::MatrixXd M(n, n);
     Eigen::VectorXd F(n);
-    const double tm = per_call([&] { m->mass_matrix(s.q.data(), p.data(), M.data()); });
+    const double tm = per_call([&] { m->mass_matrix(0.0, s.q.data(), p.data(), M.data()); });
     const double tf = per_call([&] { m->forcing(0, s.q.data(), s.u.data(), p.data(), nullptr, F.data()); });
     const double tr = per_call([&] {
-      m->mass_matrix(s.q.data(), p.data(), M.data());
+      m->mass_matrix(0.0, s.q.data(), p.data(), M.data());
       m->forcing(0, s.q.data(), s.u.data(), p.data(), nullptr, F.data());
       Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(M);  // in place: no allocation
       llt.solveInPlace(F);

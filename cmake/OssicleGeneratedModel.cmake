@@ -39,3 +39,11 @@ function(add_generated_model name)
   set_target_properties(ossicle_model_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   ossicle_warnings(ossicle_model_${name})
 endfunction()
+
+# The benchmark chain's kernels for a given number of links, built once per build tree
+# (tests and benchmarks share them).
+function(ossicle_chain_kernels links)
+  if(NOT TARGET ossicle_model_chain_${links})
+    add_generated_model(chain_${links} CHAIN ${links} OUTPUT_DIR ${PROJECT_BINARY_DIR}/chain_kernels)
+  endif()
+endfunction()

@@ -37,19 +37,19 @@ struct Parameters {
   const double* data() const { return values.data(); }
 };
 
-void mass_matrix([[maybe_unused]] const double* q, [[maybe_unused]] const double* p, [[maybe_unused]] double* M) noexcept;
+void mass_matrix([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* p, [[maybe_unused]] double* M) noexcept;
 void forcing([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p, [[maybe_unused]] const double* in, [[maybe_unused]] double* F) noexcept;
-void velocity_terms([[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
+void velocity_terms([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
 void applied_loads([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p, [[maybe_unused]] const double* in, [[maybe_unused]] double* out) noexcept;
-double kinetic_energy([[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p) noexcept;
-double potential_energy([[maybe_unused]] const double* q, [[maybe_unused]] const double* p) noexcept;
-double rayleigh_function([[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p) noexcept;
+double kinetic_energy([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p) noexcept;
+double potential_energy([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* p) noexcept;
+double rayleigh_function([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p) noexcept;
 void linearized([[maybe_unused]] const double* q, [[maybe_unused]] const double* p, [[maybe_unused]] double* M, [[maybe_unused]] double* C, [[maybe_unused]] double* K, [[maybe_unused]] double* B) noexcept;
-void point_positions([[maybe_unused]] const double* q, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
-void point_velocities([[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
-void body_angular_velocities([[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
+void point_positions([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
+void point_velocities([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
+void body_angular_velocities([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
 void dependent_coordinates([[maybe_unused]] const double* q, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
-void christoffel([[maybe_unused]] const double* q, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
+void christoffel([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
 
 // The model's table for the runtime (also as the C symbol ossicle_model_triple_pendulum).
 const ossicle_model& model() noexcept;

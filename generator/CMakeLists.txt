@@ -9,6 +9,8 @@ target_include_directories(ossicle_generator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(ossicle_generator PUBLIC PkgConfig::GINAC Eigen3::Eigen Boost::headers
                                                tomlplusplus::tomlplusplus)
 ossicle_warnings(ossicle_generator)
+# compiled into each executable that links the library (see the file for why)
+target_sources(ossicle_generator INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/sanitizer_defaults.cpp)
 
 add_executable(ossicle-generate main.cpp)
 target_link_libraries(ossicle-generate PRIVATE ossicle_generator)

@@ -155,7 +155,7 @@ CrossCheck cross_check(Derivation& d, int states, unsigned seed, bool try_symbol
   for (std::size_t i = 0; i < n * n; ++i) all.push_back(d.lagrange().mass_matrix[i]);
   for (std::size_t i = 0; i < n; ++i) all.push_back(d.lagrange().forcing[i]);
   const std::size_t size = d.program().closure(all).size();
-  if (size > 1500) {
+  if (size > 500) {  // expanded, the expressions grow exponentially with the temporaries
     result.symbolic = "skipped: " + std::to_string(size) + " intermediate quantities (too large)";
     return result;
   }

@@ -1,6 +1,7 @@
 #include "emit.hpp"
 
 #include <boost/uuid/detail/sha1.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iomanip>
@@ -108,6 +109,36 @@ class KernelPrinter {
     return raw(e, pre);
   }
 
+  // GiNaC orders the operands of a sum or a product by hash values seeded with the
+  // addresses of type_info names (ginac/hash_seed.h), which move from run to run under
+  // ASLR. The emitted code must not, so operands are printed in the order of a key made
+  // of names and numbers only.
+  const std::string& order_key(const ex& e) {
+    using namespace GiNaC;
+    if (const auto k = keys_.find(e); k != keys_.end()) return k->second;
+    std::string key;
+    if (is_a<add>(e) || is_a<mul>(e) || is_a<power>(e) || is_a<function>(e)) {
+      std::vector<std::string> parts;
+      for (std::size_t i = 0; i < e.nops(); ++i) parts.push_back(order_key(e.op(i)));
+      if (is_a<add>(e) || is_a<mul>(e)) std::sort(parts.begin(), parts.end());
+      key = is_a<add>(e)   ? "+("
+            : is_a<mul>(e) ? "*("
+            : is_a<power>(e) ? "^("
+                             : ex_to<function>(e).get_name() + "(";
+      for (std::size_t i = 0; i < parts.size(); ++i) key += (i ? "," : "") + parts[i];
+      key += ")";
+    } else {
+      key = text_of(e);
+    }
+    return keys_.emplace(e, std::move(key)).first->second;
+  }
+  std::vector<ex> ordered_operands(const ex& e) {
+    std::vector<ex> ops(e.begin(), e.end());
+    std::stable_sort(ops.begin(), ops.end(),
+                     [&](const ex& a, const ex& b) { return order_key(a) < order_key(b); });
+    return ops;
+  }
+
   std::string factor(const ex& e, std::ostringstream& pre) {
     const std::string s = print(e, pre);
     if (GiNaC::is_a<GiNaC::add>(e) && names_.find(e) == names_.end()) return "(" + s + ")";
@@ -133,8 +164,9 @@ class KernelPrinter {
     }
     if (is_a<add>(e)) {
       std::string s;
-      for (std::size_t i = 0; i < e.nops(); ++i) {
-        const ex& t = e.op(i);
+      const std::vector<ex> ops = ordered_operands(e);
+      for (std::size_t i = 0; i < ops.size(); ++i) {
+        const ex& t = ops[i];
         bool negative = false;
         ex term = t;
         if (is_a<numeric>(t) && ex_to<numeric>(t).is_negative()) {
@@ -161,8 +193,7 @@ class KernelPrinter {
     if (is_a<mul>(e)) {
       std::vector<std::string> num, den;
       double coefficient = 1;
-      for (std::size_t i = 0; i < e.nops(); ++i) {
-        const ex& f = e.op(i);
+      for (const ex& f : ordered_operands(e)) {
         if (is_a<numeric>(f)) {
           coefficient *= ex_to<numeric>(f).to_double();
         } else if (is_a<power>(f) && is_a<numeric>(f.op(1)) && ex_to<numeric>(f.op(1)).is_negative()) {
@@ -261,6 +292,7 @@ class KernelPrinter {
   std::unordered_map<ex, std::string, std::hash<GiNaC::ex>, GiNaC::ex_is_equal> names_;
   std::unordered_map<ex, int, std::hash<GiNaC::ex>, GiNaC::ex_is_equal> counts_;
   std::unordered_map<ex, std::size_t, std::hash<GiNaC::ex>, GiNaC::ex_is_equal> definitions_;
+  std::unordered_map<ex, std::string, std::hash<GiNaC::ex>, GiNaC::ex_is_equal> keys_;
   int cse_ = 0;
 };
 
@@ -325,13 +357,13 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
     for (std::size_t i = 0; i < v.size(); ++i) r.emplace_back(a + "[" + std::to_string(i) + "]", v[i]);
     return r;
   };
-  kernels.push_back({"mass_matrix", "", Q | P, array("M", d.kane().mass_matrix)});
+  kernels.push_back({"mass_matrix", "", T | Q | P, array("M", d.kane().mass_matrix)});
   kernels.push_back({"forcing", "", T | Q | U | P | IN, array("F", d.kane().forcing)});
-  kernels.push_back({"velocity_terms", "", Q | U | P, array("out", d.kane().velocity_terms)});
+  kernels.push_back({"velocity_terms", "", T | Q | U | P, array("out", d.kane().velocity_terms)});
   kernels.push_back({"applied_loads", "", T | Q | U | P | IN, array("out", d.loads())});
-  kernels.push_back({"kinetic_energy", "", Q | U | P, {{"", d.energies().kinetic}}, true});
-  kernels.push_back({"potential_energy", "", Q | P, {{"", d.energies().potential}}, true});
-  kernels.push_back({"rayleigh_function", "", Q | U | P, {{"", d.energies().rayleigh}}, true});
+  kernels.push_back({"kinetic_energy", "", T | Q | U | P, {{"", d.energies().kinetic}}, true});
+  kernels.push_back({"potential_energy", "", T | Q | P, {{"", d.energies().potential}}, true});
+  kernels.push_back({"rayleigh_function", "", T | Q | U | P, {{"", d.energies().rayleigh}}, true});
   {
     Kernel lk{"linearized", "", Q | P, array("M", lin.M)};
     for (auto& o : array("C", lin.C)) lk.outputs.push_back(o);
@@ -355,16 +387,16 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
     const Vec3 wn = k.express(w, 0);
     omegas.insert(omegas.end(), wn.begin(), wn.end());
   }
-  kernels.push_back({"point_positions", "", Q | P, array("out", positions)});
-  kernels.push_back({"point_velocities", "", Q | U | P, array("out", velocities)});
-  kernels.push_back({"body_angular_velocities", "", Q | U | P, array("out", omegas)});
+  kernels.push_back({"point_positions", "", T | Q | P, array("out", positions)});
+  kernels.push_back({"point_velocities", "", T | Q | U | P, array("out", velocities)});
+  kernels.push_back({"body_angular_velocities", "", T | Q | U | P, array("out", omegas)});
   std::vector<ex> dependent;
   for (const int c : d.elimination().dependent)
     dependent.push_back(program.define(d.elimination().values.at(sys.coordinates[static_cast<std::size_t>(c)].q)));
   kernels.push_back({"dependent_coordinates", "", Q | P, array("out", dependent)});
   const bool with_christoffel = static_cast<int>(n) <= options.christoffel_limit;
   if (with_christoffel)
-    kernels.push_back({"christoffel", "", Q | P, array("out", christoffel_symbols(k, d.kane()))});
+    kernels.push_back({"christoffel", "", T | Q | P, array("out", christoffel_symbols(k, d.kane()))});
 
   // the symbols each argument stands for
   std::vector<std::pair<ex, std::string>> args;

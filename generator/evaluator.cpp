@@ -1,5 +1,6 @@
 #include "evaluator.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -28,6 +29,7 @@ double Evaluator::operator()(const ex& e) {
 double Evaluator::eval(const ex& e) const {
   using namespace GiNaC;
   if (is_a<numeric>(e)) return ex_to<numeric>(e).to_double();
+  if (is_a<constant>(e)) return ex_to<numeric>(e.evalf()).to_double();  // pi
   if (is_a<symbol>(e)) {
     const long k = program_.index_of(e);
     if (k >= 0) return values_[static_cast<std::size_t>(k)];
@@ -37,15 +39,18 @@ double Evaluator::eval(const ex& e) const {
                                ex_to<symbol>(e).get_name() + "'");
     return it->second;
   }
-  if (is_a<add>(e)) {
-    double s = 0;
-    for (std::size_t i = 0; i < e.nops(); ++i) s += eval(e.op(i));
-    return s;
-  }
-  if (is_a<mul>(e)) {
-    double p = 1;
-    for (std::size_t i = 0; i < e.nops(); ++i) p *= eval(e.op(i));
-    return p;
+  if (is_a<add>(e) || is_a<mul>(e)) {
+    // GiNaC's operand order changes from run to run (its hash seeds are addresses), and
+    // so would the rounding: combine the operands' values in an order of their own
+    std::vector<double> v;
+    v.reserve(e.nops());
+    for (std::size_t i = 0; i < e.nops(); ++i) v.push_back(eval(e.op(i)));
+    std::sort(v.begin(), v.end(), [](double a, double b) {
+      return std::isnan(b) ? !std::isnan(a) : a < b;  // a strict weak order, NaN last
+    });
+    double r = is_a<add>(e) ? 0 : 1;
+    for (const double x : v) r = is_a<add>(e) ? r + x : r * x;
+    return r;
   }
   if (is_a<power>(e)) {
     const double b = eval(e.op(0));

@@ -26,7 +26,8 @@ void usage(std::ostream& out) {
          "  --source-name S  the model file's name as the banner shows it (default: as given)\n"
          "  --states N       random states for the Kane/Lagrange cross-check (default 20)\n"
          "  --tolerance X    relative tolerance of the cross-check (default 1e-10)\n"
-         "  --symbolic       also check Kane − Lagrange = 0 symbolically (small models)\n"
+         "  --no-symbolic    skip the symbolic check Kane − Lagrange = 0 (it is made\n"
+         "                   when the equations are small enough for it to be cheap)\n"
          "  --print          print the linear equations to stdout\n"
          "  --quiet          print nothing but errors\n";
 }
@@ -42,7 +43,7 @@ int main(int argc, char** argv) {
   std::string model_path, out_dir, source_name;
   int chain = 0, states = 20;
   double tolerance = 1e-10;
-  bool symbolic = false, print = false, quiet = false;
+  bool symbolic = true, print = false, quiet = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -58,7 +59,8 @@ int main(int argc, char** argv) {
       else if (a == "--states") states = std::stoi(value());
       else if (a == "--tolerance") tolerance = std::stod(value());
       else if (a == "--chain") chain = std::stoi(value());
-      else if (a == "--symbolic") symbolic = true;
+      else if (a == "--symbolic") symbolic = true;  // the default; kept for scripts
+      else if (a == "--no-symbolic") symbolic = false;
       else if (a == "--print") print = true;
       else if (a == "--quiet") quiet = true;
       else if (a == "--help" || a == "-h") { usage(std::cout); return 0; }

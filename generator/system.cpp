@@ -98,6 +98,10 @@ System::System(const ModelDef& def) : def_(def) {
   dims_["t"] = dimensions::time;
   declare("pi", "constant", model_where);
   table_["pi"] = GiNaC::Pi;
+  // GiNaC's parser reads these as its constants whatever the symbol table says; a
+  // parameter so named would silently not be the parameter
+  for (const char* reserved : {"I", "Pi", "Euler", "Catalan"})
+    declare(reserved, "constant", model_where);
 
   // symbols, in one fixed order
   for (const CoordinateDef& c : def.coordinates) {
@@ -170,7 +174,10 @@ ex System::scalar(const Expression& e, const std::string& what, const Dimension*
     GiNaC::parser reader(const_cast<GiNaC::symtab&>(table_), true, prototypes());
     result = reader(e.text);
   } catch (const std::exception& x) {
-    throw ModelError(e.where, "cannot read " + what + " '" + e.text + "': " + x.what());
+    // GiNaC's parse errors carry a line of their own source location: keep the first line
+    std::string why = x.what();
+    why = why.substr(0, why.find('\n'));
+    throw ModelError(e.where, "cannot read " + what + " '" + e.text + "': " + why);
   }
   const Dimension d = dimension_of(result, e.where);
   // a bare number is taken to be in the coherent unit of whatever is expected

@@ -1,9 +1,8 @@
 include(GoogleTest)
 
 # Kernels used only by tests: generated into the build tree at build time.
-set(OSSICLE_TEST_KERNELS ${PROJECT_BINARY_DIR}/test_kernels)
 foreach(links 2 3)
-  add_generated_model(chain_${links} CHAIN ${links} OUTPUT_DIR ${OSSICLE_TEST_KERNELS})
+  ossicle_chain_kernels(${links})
 endforeach()
 
 function(ossicle_test name)
@@ -17,10 +16,17 @@ function(ossicle_test name)
 endfunction()
 
 ossicle_test(test_model_file)
+ossicle_test(test_bad_input)
 ossicle_test(test_program)
+ossicle_test(test_drift)
 ossicle_test(test_closed_forms)
 ossicle_test(test_kane_lagrange)
 ossicle_test(test_christoffel)
+ossicle_test(test_emitted_kernels ossicle_model_triple_pendulum ossicle_model_chain_3)
 ossicle_test(test_kinematics)
+ossicle_test(test_conservation ossicle_model_triple_pendulum ossicle_model_chain_3)
 ossicle_test(test_constraints)
 ossicle_test(test_units)
+# test_bad_input and test_drift run the ossicle-generate program itself (OSSICLE_GENERATE)
+add_dependencies(test_bad_input ossicle-generate)
+add_dependencies(test_drift ossicle-generate)

@@ -12,7 +12,7 @@
 extern "C" {
 #endif
 
-#define OSSICLE_MODEL_ABI_VERSION 1
+#define OSSICLE_MODEL_ABI_VERSION 2
 
 typedef struct ossicle_model {
   int abi_version;
@@ -36,32 +36,36 @@ typedef struct ossicle_model {
   const int* body_mass_centre;   /* index into point_names */
   const char* const* dependent_names;
 
-  /* M(q, p): n×n */
-  void (*mass_matrix)(const double* q, const double* p, double* M);
+  /* M(t, q, p): n×n (t enters only through prescribed motions, e.g. a frame turning at
+     a given rate; most models ignore it) */
+  void (*mass_matrix)(double t, const double* q, const double* p, double* M);
   /* F(t, q, u, p, in) with M u' = F: n */
   void (*forcing)(double t, const double* q, const double* u, const double* p, const double* in,
                   double* F);
   /* Σ_lm [i,lm] u_l u_m: n (part of −F) */
-  void (*velocity_terms)(const double* q, const double* u, const double* p, double* out);
+  void (*velocity_terms)(double t, const double* q, const double* u, const double* p,
+                         double* out);
   /* generalized forces of the applied forces and torques only: n */
   void (*applied_loads)(double t, const double* q, const double* u, const double* p,
                         const double* in, double* out);
-  double (*kinetic_energy)(const double* q, const double* u, const double* p);
-  double (*potential_energy)(const double* q, const double* p);
-  double (*rayleigh_function)(const double* q, const double* u, const double* p);
-  /* linearized about q0 with u = 0, in = 0: M, C, K (n×n) and B (n×n_inputs) */
+  double (*kinetic_energy)(double t, const double* q, const double* u, const double* p);
+  double (*potential_energy)(double t, const double* q, const double* p);
+  double (*rayleigh_function)(double t, const double* q, const double* u, const double* p);
+  /* linearized about q0 with u = 0, in = 0 and t = 0: M, C, K (n×n), B (n×n_inputs) */
   void (*linearized)(const double* q0, const double* p, double* M, double* C, double* K,
                      double* B);
   /* points from O on N: 3·n_points; velocities in N on N: 3·n_points */
-  void (*point_positions)(const double* q, const double* p, double* out);
-  void (*point_velocities)(const double* q, const double* u, const double* p, double* out);
+  void (*point_positions)(double t, const double* q, const double* p, double* out);
+  void (*point_velocities)(double t, const double* q, const double* u, const double* p,
+                           double* out);
   /* angular velocity of each body in N, on N: 3·n_bodies */
-  void (*body_angular_velocities)(const double* q, const double* u, const double* p, double* out);
+  void (*body_angular_velocities)(double t, const double* q, const double* u, const double* p,
+                                  double* out);
   /* the eliminated coordinates: n_dependent */
   void (*dependent_coordinates)(const double* q, const double* p, double* out);
   /* Christoffel symbols of the first kind [i,lm] at (i*n + l)*n + m, or NULL when the
      model is too large for them to be emitted */
-  void (*christoffel)(const double* q, const double* p, double* out);
+  void (*christoffel)(double t, const double* q, const double* p, double* out);
 } ossicle_model;
 
 #ifdef __cplusplus

@@ -1,0 +1,240 @@
+// ossicle-generate on bad input, run as a user runs it: the program itself, on one small
+// model file per mistake (tests/bad_models/), from the source directory. Each run must
+// exit with 1, say on stderr where the mistake is ("file:line: message", one line) and
+// what it is, and write nothing at all: a half-written set of kernels that still compiles
+// is worse than none.
+//
+// The line each file must be reported at is marked in the file itself with
+// "# <-- error", so that the expectation sits next to the defect it describes.
+// tests/bad_models/base.toml is the model every other file differs from in one place;
+// it must be accepted, so that each failure is known to come from its own defect.
+#include <gtest/gtest.h>
+#include <stdlib.h>  // mkdtemp
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <system_error>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// A fresh directory of its own for each test, removed with its contents afterwards.
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = (fs::temp_directory_path() / "ossicle_bad_input_XXXXXX").string();
+    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+    path_ = pattern;
+  }
+  ~TempDir() {
+    std::error_code ignored;
+    fs::remove_all(path_, ignored);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+std::string ReadFile(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// Single-quotes a word for /bin/sh.
+std::string ShellQuoted(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+struct Outcome {
+  int exit_code = -1;
+  std::string err;
+};
+
+// Runs ossicle-generate with `args` (already shell words) in the source directory, as the
+// build does, so that messages name files by the paths given here.
+Outcome Generate(const std::string& args, const TempDir& tmp) {
+  const fs::path err = tmp.path() / "stderr.txt";
+  const std::string command = "cd " + ShellQuoted(OSSICLE_SOURCE_DIR) + " && " +
+                              ShellQuoted(OSSICLE_GENERATE) + " " + args + " >/dev/null 2>" +
+                              ShellQuoted(err.string());
+  const int status = std::system(command.c_str());
+  Outcome run;
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  run.err = ReadFile(err);
+  return run;
+}
+
+// The names of everything under `dir`: what a failed run must not have left behind.
+std::vector<std::string> Contents(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::recursive_directory_iterator(dir))
+    names.push_back(entry.path().filename().string());
+  return names;
+}
+
+std::string Join(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+// The 1-based line carrying the "# <-- error" marker, or 0.
+int MarkedLine(const fs::path& file) {
+  std::istringstream text(ReadFile(file));
+  std::string line;
+  for (int number = 1; std::getline(text, line); ++number)
+    if (line.find("# <-- error") != std::string::npos) return number;
+  return 0;
+}
+
+struct BadCase {
+  const char* name;                // tests/bad_models/<name>.toml
+  std::vector<std::string> words;  // what the message must say
+};
+
+const BadCase kCases[] = {
+    {"unknown_parent_point", {"point 'G'", "parent point 'P'", "not defined", "no path to O"}},
+    {"unknown_body_frame", {"body 'rod'", "frame 'B'", "not defined"}},
+    {"duplicate_coordinate",
+     {"duplicate coordinate 'q1'", "first defined at tests/bad_models/duplicate_coordinate.toml:"}},
+    {"parameter_named_like_coordinate", {"duplicate name 'q1'", "coordinate"}},
+    {"frame_missing_parent", {"frame 'B'", "parent frame 'C'", "not defined", "no path to N"}},
+    {"frame_cycle", {"frame 'B'", "its own ancestor", "no path to N"}},
+    {"malformed_expression", {"cannot read", "mass of body 'rod'", "'2*+'"}},
+    {"unknown_symbol", {"position of point 'G'", "Lx"}},
+    {"angle_not_dimensionless", {"rotation angle of frame 'A'", "dimension L", "expected 1"}},
+    {"position_not_length", {"position of point 'G'", "dimension M", "expected L"}},
+    {"vector_not_linear", {"position of point 'G'", "not linear"}},
+    {"vector_with_scalar_part", {"position of point 'G'", "not a vector", "'L'"}},
+    {"inertia_not_positive_definite", {"inertia of body 'rod'", "not positive definite"}},
+    {"inertia_triangle_inequality", {"inertia of body 'rod'", "triangle inequality"}},
+    {"nonpositive_mass", {"body 'rod'", "mass 0", "expected a positive mass"}},
+    {"constraint_singular_jacobian", {"do not determine q2", "Jacobian", "singular"}},
+    {"constraint_not_satisfied", {"constraint 'lock'", "not satisfied at the reference"}},
+    {"incoherent_unit", {"parameter 'k'", "'N/mm'", "1000 times", "coherent unit"}},
+    {"toml_syntax_error", {"TOML syntax error"}},
+    {"unknown_key", {"unknown key 'parnet'", "[[frames]] 'A'", "expected one of"}},
+    {"translation_without_origin", {"frame 'T'", "translation", "no 'origin'"}},
+    {"translation_along_frame_without_origin",
+     {"translation frame 'T'", "along frame 'A'", "no origin"}},
+    // GiNaC's parser reads I, Pi, Euler and Catalan as its constants whatever the symbol
+    // table says, so a parameter of that name would silently not be the parameter.
+    {"parameter_named_like_constant", {"'I'", "constant"}},
+};
+
+// Names the case in test names and failure messages (not the default: its bytes).
+void PrintTo(const BadCase& c, std::ostream* out) { *out << c.name; }
+
+class BadInput : public testing::TestWithParam<BadCase> {};
+
+TEST_P(BadInput, FailsAtItsLineAndWritesNothing) {
+  const BadCase& c = GetParam();
+  const std::string file = std::string("tests/bad_models/") + c.name + ".toml";
+  const int line = MarkedLine(fs::path(OSSICLE_SOURCE_DIR) / file);
+  ASSERT_GT(line, 0) << file << " has no '# <-- error' marker";
+  TempDir tmp;
+  const fs::path out = tmp.path() / "out";
+  fs::create_directory(out);
+
+  const Outcome run = Generate(ShellQuoted(file) + " --out " + ShellQuoted(out.string()), tmp);
+
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  const std::string prefix = file + ":" + std::to_string(line) + ": ";
+  EXPECT_EQ(run.err.rfind(prefix, 0), 0u)
+      << "expected the message to start with '" << prefix << "'; got:\n"
+      << run.err;
+  for (const std::string& w : c.words)
+    EXPECT_NE(run.err.find(w), std::string::npos) << "'" << w << "' missing from:\n" << run.err;
+  // one message, one line: a tool (an editor, CI annotations) reads it line by line
+  EXPECT_EQ(run.err.find('\n'), run.err.size() - 1) << "not a single line:\n" << run.err;
+  EXPECT_TRUE(fs::is_empty(out)) << "a failed run wrote: " << Join(Contents(out));
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, BadInput, testing::ValuesIn(kCases),
+                         [](const testing::TestParamInfo<BadCase>& param) {
+                           return std::string(param.param.name);
+                         });
+
+// The control: the harness, run on the base model, sees success and all three files.
+TEST(BadInputControl, BaseModelIsAccepted) {
+  TempDir tmp;
+  const fs::path out = tmp.path() / "out";
+  fs::create_directory(out);
+  const Outcome run =
+      Generate("tests/bad_models/base.toml --quiet --out " + ShellQuoted(out.string()), tmp);
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(run.err, "");
+  for (const char* f : {"bad.hpp", "bad.cpp", "bad.eqs.txt"})
+    EXPECT_TRUE(fs::is_regular_file(out / f))
+        << f << " not written; found: " << Join(Contents(out));
+}
+
+// `pi` is declared for models to use (unlike the constants GiNaC reads on its own), so a
+// model using it must get through everything the generator does with expressions.
+TEST(BadInputControl, PiIsUsable) {
+  TempDir tmp;
+  std::string text = ReadFile(fs::path(OSSICLE_SOURCE_DIR) / "tests/bad_models/base.toml");
+  const std::string angle = "angle = \"q1\"";
+  const std::size_t at = text.find(angle);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, angle.size(), "angle = \"q1 + pi/7\"");
+  const fs::path model = tmp.path() / "with_pi.toml";
+  std::ofstream(model, std::ios::binary) << text;
+  const fs::path out = tmp.path() / "out";
+  fs::create_directory(out);
+  const Outcome run =
+      Generate(ShellQuoted(model.string()) + " --quiet --out " + ShellQuoted(out.string()), tmp);
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_TRUE(fs::is_regular_file(out / "bad.cpp")) << run.err;
+}
+
+TEST(BadInvocation, MissingModelFile) {
+  TempDir tmp;
+  const fs::path out = tmp.path() / "out";
+  fs::create_directory(out);
+  const std::string file = "tests/bad_models/no_such_model.toml";
+  const Outcome run = Generate(file + " --out " + ShellQuoted(out.string()), tmp);
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  EXPECT_EQ(run.err.rfind(file + ": ", 0), 0u) << run.err;
+  EXPECT_NE(run.err.find("cannot read model file"), std::string::npos) << run.err;
+  EXPECT_TRUE(fs::is_empty(out)) << Join(Contents(out));
+}
+
+// Usage errors are told apart from model errors by the exit code (2, not 1).
+TEST(BadInvocation, UsageErrorsExitWithTwo) {
+  const char* const kArgs[] = {
+      "",                                                       // no model at all
+      "--frobnicate tests/bad_models/base.toml",                // an unknown option
+      "tests/bad_models/base.toml --states many",               // not a number
+      "tests/bad_models/base.toml tests/bad_models/base.toml",  // two models
+      "tests/bad_models/base.toml --chain 2",                   // a model and a chain
+  };
+  for (const char* args : kArgs) {
+    TempDir tmp;
+    const fs::path out = tmp.path() / "out";
+    fs::create_directory(out);
+    const Outcome run = Generate(std::string(args) + " --out " + ShellQuoted(out.string()), tmp);
+    EXPECT_EQ(run.exit_code, 2) << "args: " << args << "\n" << run.err;
+    EXPECT_FALSE(run.err.empty()) << "args: " << args;
+    EXPECT_TRUE(fs::is_empty(out)) << "args: " << args << ": " << Join(Contents(out));
+  }
+  TempDir tmp;
+  const Outcome run = Generate("", tmp);  // literally no arguments: the usage text
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.err.find("usage: ossicle-generate"), std::string::npos) << run.err;
+}
+
+}  // namespace
