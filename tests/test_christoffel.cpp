@@ -16,19 +16,14 @@
 #include "evaluator.hpp"
 #include "model_file.hpp"
 #include "system.hpp"
+#include "support.hpp"
 
 namespace ossicle {
 namespace {
 
-std::string source(const std::string& relative) {
-  return std::string(OSSICLE_SOURCE_DIR) + "/" + relative;
-}
+using test_support::source;
 
-struct Case {
-  std::string name;
-  std::function<ModelDef()> model;
-};
-void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+using test_support::Case;
 
 // Every symbol bound: parameters near their defaults, random q, u, u̇, inputs and t.
 struct RandomBinding {

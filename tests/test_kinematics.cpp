@@ -21,6 +21,7 @@
 #include "evaluator.hpp"
 #include "model_file.hpp"
 #include "system.hpp"
+#include "support.hpp"
 
 namespace ossicle {
 namespace {
@@ -28,15 +29,9 @@ namespace {
 using V3 = std::array<double, 3>;
 using M3 = std::array<double, 9>;  // row-major
 
-std::string source(const std::string& relative) {
-  return std::string(OSSICLE_SOURCE_DIR) + "/" + relative;
-}
+using test_support::source;
 
-struct Case {
-  std::string name;
-  std::function<ModelDef()> model;
-};
-void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+using test_support::Case;
 
 std::vector<Case> Cases() {
   std::vector<Case> cases{

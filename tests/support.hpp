@@ -1,0 +1,68 @@
+// Small helpers the tests share: scratch directories, whole-file reads, shell quoting,
+// paths in the source tree, and named model cases for parameterized tests.
+#pragma once
+
+#include <stdlib.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <ostream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <system_error>
+
+#include "model.hpp"
+
+namespace ossicle::test_support {
+
+namespace fs = std::filesystem;
+
+// A fresh directory of its own for each use, removed with its contents afterwards.
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = (fs::temp_directory_path() / "ossicle_test_XXXXXX").string();
+    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+    path_ = pattern;
+  }
+  ~TempDir() {
+    std::error_code ignored;
+    fs::remove_all(path_, ignored);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+inline std::string ReadFile(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// Single-quotes a word for /bin/sh.
+inline std::string ShellQuoted(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+// A path relative to the source tree's root.
+inline std::string source(const std::string& relative) {
+  return std::string(OSSICLE_SOURCE_DIR) + "/" + relative;
+}
+
+// A model for a parameterized test, printed by its name.
+struct Case {
+  std::string name;
+  std::function<ModelDef()> model;
+};
+inline void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+
+}  // namespace ossicle::test_support
