@@ -37,19 +37,32 @@ struct Parameters {
   const double* data() const { return values.data(); }
 };
 
-void mass_matrix([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* p, [[maybe_unused]] double* M) noexcept;
-void forcing([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p, [[maybe_unused]] const double* in, [[maybe_unused]] double* F) noexcept;
-void velocity_terms([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
-void applied_loads([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p, [[maybe_unused]] const double* in, [[maybe_unused]] double* out) noexcept;
-double kinetic_energy([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p) noexcept;
-double potential_energy([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* p) noexcept;
-double rayleigh_function([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p) noexcept;
-void linearized([[maybe_unused]] const double* q, [[maybe_unused]] const double* p, [[maybe_unused]] double* M, [[maybe_unused]] double* C, [[maybe_unused]] double* K, [[maybe_unused]] double* B) noexcept;
-void point_positions([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
-void point_velocities([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
-void body_angular_velocities([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
-void dependent_coordinates([[maybe_unused]] const double* q, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
-void christoffel([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept;
+// M(t, q): n×n, row-major
+void mass_matrix(double t, const double* q, const double* p, double* M) noexcept;
+// F(t, q, u, in), with M u' = F: n
+void forcing(double t, const double* q, const double* u, const double* p, const double* in, double* F) noexcept;
+// Σ_lm [i,lm] u_l u_m (thesis eq. 3.1), part of −F: n
+void velocity_terms(double t, const double* q, const double* u, const double* p, double* out) noexcept;
+// generalized forces of the applied forces and torques: n
+void applied_loads(double t, const double* q, const double* u, const double* p, const double* in, double* out) noexcept;
+// T
+double kinetic_energy(double t, const double* q, const double* u, const double* p) noexcept;
+// V (springs and gravity)
+double potential_energy(double t, const double* q, const double* p) noexcept;
+// R (dampers)
+double rayleigh_function(double t, const double* q, const double* u, const double* p) noexcept;
+// about q0 (= q) with u = 0, in = 0, t = 0: M, C, K n×n; B n×n_inputs
+void linearized(const double* q, const double* p, double* M, double* C, double* K, double* B) noexcept;
+// each point from O, on N: 3·n_points
+void point_positions(double t, const double* q, const double* p, double* out) noexcept;
+// each point's velocity in N, on N: 3·n_points
+void point_velocities(double t, const double* q, const double* u, const double* p, double* out) noexcept;
+// each body's angular velocity, on N: 3·n_bodies
+void body_angular_velocities(double t, const double* q, const double* u, const double* p, double* out) noexcept;
+// the coordinates eliminated by constraints
+void dependent_coordinates(const double* q, const double* p, double* out) noexcept;
+// [i,lm] at (i*n + l)*n + m
+void christoffel(double t, const double* q, const double* p, double* out) noexcept;
 
 // The model's table for the runtime (also as the C symbol ossicle_model_triple_pendulum).
 const ossicle_model& model() noexcept;

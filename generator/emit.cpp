@@ -539,7 +539,24 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
     std::vector<std::string> outs;
     if (!kern.returns_value) outs = {kern.name == "linearized" ? "M" : kern.name == "mass_matrix" ? "M" : kern.name == "forcing" ? "F" : "out"};
     if (kern.name == "linearized") outs = {"M", "C", "K", "B"};
-    hdr << signature(kern.returns_value ? "double" : "void", kern.name, kern.args, outs) << ";\n";
+    static const std::unordered_map<std::string, std::string> docs = {
+        {"mass_matrix", "M(t, q): n×n, row-major"},
+        {"forcing", "F(t, q, u, in), with M u' = F: n"},
+        {"velocity_terms", "Σ_lm [i,lm] u_l u_m (thesis eq. 3.1), part of −F: n"},
+        {"applied_loads", "generalized forces of the applied forces and torques: n"},
+        {"kinetic_energy", "T"},
+        {"potential_energy", "V (springs and gravity)"},
+        {"rayleigh_function", "R (dampers)"},
+        {"linearized", "about q0 (= q) with u = 0, in = 0, t = 0: M, C, K n×n; B n×n_inputs"},
+        {"point_positions", "each point from O, on N: 3·n_points"},
+        {"point_velocities", "each point's velocity in N, on N: 3·n_points"},
+        {"body_angular_velocities", "each body's angular velocity, on N: 3·n_bodies"},
+        {"dependent_coordinates", "the coordinates eliminated by constraints"},
+        {"christoffel", "[i,lm] at (i*n + l)*n + m"}};
+    std::string sig = signature(kern.returns_value ? "double" : "void", kern.name, kern.args, outs);
+    for (std::size_t at; (at = sig.find("[[maybe_unused]] ")) != std::string::npos;)
+      sig.erase(at, 17);
+    hdr << "// " << docs.at(kern.name) << "\n" << sig << ";\n";
   }
   hdr << "\n// The model's table for the runtime (also as the C symbol ossicle_model_" << name
       << ").\nconst ossicle_model& model() noexcept;\n\n}  // namespace ossicle::models::" << name
@@ -559,9 +576,10 @@ std::string print_linear_equations(Derivation& d, const Linearization& lin) {
     eval.bind(k.q(i), sys.coordinates[static_cast<std::size_t>(k.generalized()[i])].reference);
   std::vector<std::string> label;
   for (std::size_t i = 0; i < n; ++i) label.push_back(sys.coordinates[static_cast<std::size_t>(k.generalized()[i])].name);
+  // six significant digits, and never fewer than the thesis's three decimals
   auto coefficient = [](double v) {
     char buf[40];
-    std::snprintf(buf, sizeof buf, "%.6g", std::fabs(v));
+    std::snprintf(buf, sizeof buf, std::fabs(v) >= 1000 ? "%.3f" : "%.6g", std::fabs(v));
     return std::string(buf);
   };
   auto terms = [&](const std::vector<ex>& row_major, std::size_t i, const std::string& prefix,
@@ -586,7 +604,8 @@ std::string print_linear_equations(Derivation& d, const Linearization& lin) {
       << "# at the default parameters, as the thesis prints them (section 4.3):\n"
       << "#   M<q> = sum_j m_ij u<q_j>t,   F<q> = -(sum_j k_ij q_j + sum_j c_ij u<q_j>)"
       << (sys.inputs.empty() ? "" : " + B in") << "\n"
-      << "# with M u' + C u + K q = B in. Coefficients to 6 significant digits.\n";
+      << "# with M u' + C u + K q = B in. Coefficients to 6 significant digits (at least 3\n"
+      << "# decimals); the kernels hold them to full precision.\n";
   if (!d.elimination().report.empty()) {
     out << "# Dependent coordinates:\n";
     for (const auto& r : d.elimination().report) out << "#   " << r << "\n";
