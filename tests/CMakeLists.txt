@@ -30,3 +30,19 @@ ossicle_test(test_units)
 # test_bad_input and test_drift run the ossicle-generate program itself (OSSICLE_GENERATE)
 add_dependencies(test_bad_input ossicle-generate)
 add_dependencies(test_drift ossicle-generate)
+
+# The thesis's published tables (models/thesis/): symmetric, consistent across models
+# once the listed corrections are applied, and, where the thesis text is at hand,
+# transcribed number for number. Needs Python 3.11 (tomllib).
+find_package(Python3 3.11 COMPONENTS Interpreter)
+if(Python3_FOUND)
+  set(thesis_text ${PROJECT_SOURCE_DIR}/../shared/seed/000_d99acc2462c33969.txt)
+  set(text_args "")
+  if(EXISTS ${thesis_text})
+    set(text_args --text ${thesis_text})
+  endif()
+  add_test(NAME ThesisTables.CorrectedTablesPassEveryCheck
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/models/thesis/check_tables.py ${text_args})
+else()
+  message(STATUS "Python 3.11 not found: the thesis-table check is not run")
+endif()
