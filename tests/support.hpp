@@ -23,7 +23,8 @@ namespace fs = std::filesystem;
 class TempDir {
  public:
   TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "ossicle_test_XXXXXX").string();
+    // mkdtemp replaces the trailing six X's of the template with a unique suffix
+    std::string pattern = (fs::temp_directory_path() / "ossicle_test_").string() + std::string(6, 'X');
     if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
     path_ = pattern;
   }

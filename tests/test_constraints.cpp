@@ -165,15 +165,19 @@ TEST(Constraints, CoupledLinearConstraintsAreSolvedTogether) {
 
 // --- elimination by series ---------------------------------------------------------------
 
+// The slot mechanism with L sin Q = x eliminating Q by a series of the given order.
+System SlotWithSeries(int order) {
+  return System(parse_model_text(
+      Mechanism() + Constraint("name = \"slot\"\nexpression = \"L*sin(Q) - x\"\n"
+                               "eliminates = \"Q\"\norder = " +
+                               std::to_string(order) + "\n"),
+      "slot.toml"));
+}
+
 // L sin Q = x about Q = 0: Q = asin(x/L) = x/L + x³/(6L³) + 3x⁵/(40L⁵) + O(x⁷).
 TEST(Constraints, NonlinearConstraintGivesTheTaylorSeriesOfAsin) {
   for (const int order : {3, 4, 5}) {
-    const System sys(parse_model_text(
-        Mechanism() +
-            Constraint("name = \"slot\"\nexpression = \"L*sin(Q) - x\"\neliminates = \"Q\"\n"
-                       "order = " +
-                       std::to_string(order) + "\n"),
-        "slot.toml"));
+    const System sys = SlotWithSeries(order);
     const Elimination e = eliminate_constraints(sys);
     const ex x = Named(sys, "x").q, L = Param(sys, "L");
     const ex Q = e.values.at(Named(sys, "Q").q);
@@ -194,12 +198,7 @@ TEST(Constraints, NonlinearConstraintGivesTheTaylorSeriesOfAsin) {
 // vanish: order 4 leaves out x⁵ (slope 5 = order + 1) and order 5 leaves out x⁷ (slope 7).
 TEST(Constraints, SeriesResidualFallsLikeTheFirstTermLeftOut) {
   for (const auto& [order, slope] : {std::pair<int, double>{4, 5.0}, {5, 7.0}}) {
-    const System sys(parse_model_text(
-        Mechanism() +
-            Constraint("name = \"slot\"\nexpression = \"L*sin(Q) - x\"\neliminates = \"Q\"\n"
-                       "order = " +
-                       std::to_string(order) + "\n"),
-        "slot.toml"));
+    const System sys = SlotWithSeries(order);
     const Elimination e = eliminate_constraints(sys);
     const ex x = Named(sys, "x").q, L = Param(sys, "L");
     const ex Q = e.values.at(Named(sys, "Q").q);
