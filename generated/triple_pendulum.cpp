@@ -13,6 +13,7 @@ inline double step_of(double x) noexcept { return x > 0 ? 1.0 : (x < 0 ? 0.0 : 0
 
 // Kernels called once per analysis (linearization, Christoffel symbols) are large
 // and cold: optimizing them costs minutes of compile time and saves microseconds.
+// So is a residual Jacobian too long for the optimizer (see model_abi.h).
 #if defined(__clang__)
 #define OSSICLE_COLD __attribute__((cold, optnone))
 #elif defined(__GNUC__)
@@ -524,6 +525,221 @@ OSSICLE_COLD void christoffel([[maybe_unused]] double t, [[maybe_unused]] const 
   out[26] = 0.0;
 }
 
+void residual_jacobian([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* p, [[maybe_unused]] const double* in, [[maybe_unused]] const double* a, [[maybe_unused]] double* Jq, [[maybe_unused]] double* Ju) noexcept {
+  const double x0 = std::cos(q[0]);
+  const double x1 = std::sin(q[0]);
+  const double x2 = std::cos(q[1]);
+  const double x3 = std::sin(q[1]);
+  const double x4 = std::cos(q[2]);
+  const double x5 = std::sin(q[2]);
+  const double x8 = p[4]*u[0];
+  const double x9 = u[0] + u[1];
+  const double c0 = 0.5*p[5]*x9;
+  const double c1 = x2*x8;
+  const double x10 = c0 + c1;
+  const double x11 = -x3*x8;
+  const double x13 = p[5]*x9 + c1;
+  const double x14 = x9 + u[2];
+  const double c2 = 0.5*p[6]*x14;
+  const double x15 = c2 + x11*x5 + x13*x4;
+  const double c3 = x11*x4;
+  const double x16 = -x13*x5 + c3;
+  const double c4 = x0*x2;
+  const double x23 = -x1*x3 + c4;
+  const double x25 = x0*x3 + x1*x2;
+  const double x36 = x23*x5 + x25*x4;
+  const double c5 = x23*x4;
+  const double x37 = -x25*x5 + c5;
+  const double x45 = -p[0]*x0;
+  const double c6 = p[4]*x2;
+  const double x46 = 0.5*p[5] + c6;
+  const double x47 = -p[4]*x3;
+  const double x48 = -x3*u[1];
+  const double x49 = x48*x8;
+  const double x50 = x2*u[1];
+  const double x51 = -x50*x8;
+  const double x52 = -x11*x9 + x49;
+  const double x53 = x10*x9 + x51;
+  const double x54 = -p[0]*x25;
+  const double x55 = -p[0]*x23;
+  const double x56 = c6 + p[5];
+  const double c7 = 0.5*p[6];
+  const double x57 = c7 + x4*x56 + x47*x5;
+  const double c8 = x4*x47;
+  const double x58 = -x5*x56 + c8;
+  const double x59 = c7 + p[5]*x4;
+  const double x60 = -p[5]*x5;
+  const double x61 = -x5*u[2];
+  const double x62 = x4*u[2];
+  const double x63 = x11*x62 + x13*x61 + x4*x49 + x5*x51;
+  const double c9 = x11*x61;
+  const double c10 = x4*x51;
+  const double x64 = -x13*x62 - x49*x5 + c9 + c10;
+  const double x65 = -x14*x16 + x63;
+  const double x66 = x14*x15 + x64;
+  const double x67 = -p[0]*x36;
+  const double x68 = -p[0]*x37;
+  const double x87 = p[4]*x48;
+  const double x88 = -p[4]*x50;
+  const double x89 = x4*x87 + x47*x62 + x5*x88 + x56*x61;
+  const double x90 = -x5*x87 - x56*x62 + x4*x88 + x47*x61;
+  const double x92 = -x1;
+  const double x95 = -x0*x3 + x2*x92;
+  const double x96 = c4 + x3*x92;
+  const double x101 = -x5*x96 + x4*x95;
+  const double x108 = -x3;
+  const double x109 = x108*x8;
+  const double x110 = -x2*x8;
+  const double c11 = x109*x4;
+  const double c12 = x110*x5;
+  const double x111 = c11 + c12;
+  const double c13 = x110*x4;
+  const double x112 = -x109*x5 + c13;
+  const double x118 = -x1*x2 + x0*x108;
+  const double x119 = c4 + x1*x108;
+  const double x122 = -x119*x5 + x118*x4;
+  const double x128 = -x5;
+  const double x129 = c3 + x128*x13;
+  const double x130 = -x13*x4 + x11*x128;
+  const double x134 = -x25*x4 + x128*x23;
+  const double x138 = x4*x96 + x5*x95;
+  const double x139 = -p[0]*x96;
+  const double x140 = -p[0]*x95;
+  const double x141 = -p[0]*x138;
+  const double x142 = -p[0]*x101;
+  const double x143 = 0.5*p[4]*p[1]*x45 + p[2]*x139*x46 + p[2]*x140*x47 + p[3]*x141*x57 + p[3]*x142*x58;
+  const double x144 = x118*x5 + x119*x4;
+  const double x145 = p[4]*x108;
+  const double x146 = -p[4]*x2;
+  const double x147 = -p[0]*x119;
+  const double x148 = -p[0]*x118;
+  const double x149 = x145*x4 + x146*x5;
+  const double x150 = -x145*x5 + x146*x4;
+  const double x151 = -p[0]*x144;
+  const double x152 = -p[0]*x122;
+  const double x153 = p[2]*x145*x54 + p[2]*x146*x55 + p[2]*x147*x46 + p[2]*x148*x47 + p[3]*x149*x67 + p[3]*x150*x68 + p[3]*x151*x57 + p[3]*x152*x58;
+  const double x154 = x128*x25 + c5;
+  const double x155 = x128*x56 + c8;
+  const double x156 = -x4*x56 + x128*x47;
+  const double x157 = -p[0]*x154;
+  const double x158 = -p[0]*x134;
+  const double x159 = p[3]*x155*x67 + p[3]*x156*x68 + p[3]*x157*x57 + p[3]*x158*x58;
+  const double x160 = 0.5*p[5]*p[2]*x139 + p[3]*x141*x59 + p[3]*x142*x60;
+  const double x161 = 0.5*p[5]*p[2]*x147 + p[3]*x151*x59 + p[3]*x152*x60;
+  const double x162 = p[5]*x128;
+  const double x163 = -p[5]*x4;
+  const double x164 = p[3]*x157*x59 + p[3]*x158*x60 + p[3]*x162*x67 + p[3]*x163*x68;
+  const double x165 = 0.5*p[6]*p[3]*x141;
+  const double x166 = 0.5*p[6]*p[3]*x151;
+  const double x167 = 0.5*p[6]*p[3]*x157;
+  const double x185 = 2.0*p[2]*x145*x46 + 2.0*p[2]*x146*x47 + 2.0*p[3]*x149*x57 + 2.0*p[3]*x150*x58;
+  const double x186 = 2.0*p[3]*x155*x57 + 2.0*p[3]*x156*x58;
+  const double x187 = 0.5*p[5]*p[2]*x145 + p[3]*x149*x59 + p[3]*x150*x60;
+  const double x188 = p[3]*x155*x59 + p[3]*x156*x60 + p[3]*x162*x57 + p[3]*x163*x58;
+  const double x189 = 0.5*p[6]*p[3]*x149;
+  const double x190 = 0.5*p[6]*p[3]*x155;
+  const double x191 = 2.0*p[3]*x162*x59 + 2.0*p[3]*x163*x60;
+  const double x192 = 0.5*p[6]*p[3]*x162;
+  const double x197 = -x11 - x47*x9 + x87;
+  const double x198 = x46*x9 + x10 + x88;
+  const double x199 = -x14*x58 - x16 + x89;
+  const double x200 = x14*x57 + x15 + x90;
+  const double x201 = p[2]*x197*x46 + p[2]*x198*x47 + p[3]*x199*x57 + p[3]*x200*x58;
+  const double x202 = -x2*u[1];
+  const double x203 = x202*x8;
+  const double x204 = -x48*x8;
+  const double x205 = -x110*x9 + x203;
+  const double x206 = x109*x9 + x204;
+  const double x207 = x109*x61 + x110*x62 + x203*x4 + x204*x5;
+  const double x208 = -x109*x62 - x203*x5 + x110*x61 + x204*x4;
+  const double x209 = -x112*x14 + x207;
+  const double x210 = x111*x14 + x208;
+  const double x211 = p[2]*x145*x52 + p[2]*x146*x53 + p[2]*x205*x46 + p[2]*x206*x47 + p[3]*x149*x65 + p[3]*x150*x66 + p[3]*x209*x57 + p[3]*x210*x58;
+  const double x212 = -x211 + x153;
+  const double x213 = -x185*a[0] - x187*a[1] - x189*a[2] + x212;
+  const double x214 = -x11 + x109;
+  const double x215 = c0 + x10 + x110;
+  const double x216 = p[5]*x61 + c11 + c12;
+  const double x217 = -p[5]*x62 - x109*x5 + c13;
+  const double x218 = -x14*x60 - x16 + x216;
+  const double x219 = x14*x59 + x15 + x217;
+  const double x220 = p[2]*x214*x46 + p[2]*x215*x47 + p[3]*x218*x57 + p[3]*x219*x58;
+  const double x221 = -x4*u[2];
+  const double x222 = c9 + x128*x49 + x13*x221 + c10;
+  const double x223 = -x13*x61 - x4*x49 + x11*x221 + x128*x51;
+  const double x224 = -x130*x14 + x222;
+  const double x225 = x129*x14 + x223;
+  const double x226 = p[3]*x155*x65 + p[3]*x156*x66 + p[3]*x224*x57 + p[3]*x225*x58;
+  const double x227 = -x226 + x159;
+  const double x228 = -x186*a[0] - x188*a[1] - x190*a[2] + x227;
+  const double x229 = -x16 + x129;
+  const double x230 = c2 + x130 + x15;
+  const double x231 = p[3]*x229*x57 + p[3]*x230*x58;
+  const double x233 = 0.5*p[5]*p[2]*x197 + p[3]*x199*x59 + p[3]*x200*x60;
+  const double x234 = 0.5*p[5]*p[2]*x205 + p[3]*x209*x59 + p[3]*x210*x60;
+  const double x235 = -x234 + x161;
+  const double x236 = -x187*a[0] + x235;
+  const double x237 = 0.5*p[5]*p[2]*x214 + p[3]*x218*x59 + p[3]*x219*x60;
+  const double x238 = p[3]*x162*x65 + p[3]*x163*x66 + p[3]*x224*x59 + p[3]*x225*x60;
+  const double x239 = -x238 + x164;
+  const double x240 = -x188*a[0] - x191*a[1] - x192*a[2] + x239;
+  const double x241 = p[3]*x229*x59 + p[3]*x230*x60;
+  const double x243 = 0.5*p[6]*p[3]*x199;
+  const double x244 = 0.5*p[6]*p[3]*x209;
+  const double x245 = -x244 + x166;
+  const double x246 = -x189*a[0] + x245;
+  const double x247 = 0.5*p[6]*p[3]*x218;
+  const double x248 = 0.5*p[6]*p[3]*x224;
+  const double x249 = -x248 + x167;
+  const double x250 = -x190*a[0] - x192*a[1] + x249;
+  const double x251 = 0.5*p[6]*p[3]*x229;
+  Jq[0] = x143;
+  Jq[1] = x213;
+  Jq[2] = x228;
+  Jq[3] = x160;
+  Jq[4] = x236;
+  Jq[5] = x240;
+  Jq[6] = x165;
+  Jq[7] = x246;
+  Jq[8] = x250;
+  Ju[0] = -x201;
+  Ju[1] = -x220;
+  Ju[2] = -x231;
+  Ju[3] = -x233;
+  Ju[4] = -x237;
+  Ju[5] = -x241;
+  Ju[6] = -x243;
+  Ju[7] = -x247;
+  Ju[8] = -x251;
+}
+
+void mass_properties([[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept {
+  out[0] = p[1];
+  out[1] = p[7];
+  out[2] = p[10];
+  out[3] = p[7];
+  out[4] = 0.0;
+  out[5] = 0.0;
+  out[6] = 0.0;
+  out[7] = p[2];
+  out[8] = p[8];
+  out[9] = p[10];
+  out[10] = p[8];
+  out[11] = 0.0;
+  out[12] = 0.0;
+  out[13] = 0.0;
+  out[14] = p[3];
+  out[15] = p[9];
+  out[16] = p[10];
+  out[17] = p[9];
+  out[18] = 0.0;
+  out[19] = 0.0;
+  out[20] = 0.0;
+}
+
+void element_coefficients([[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept {
+}
+
 }  // namespace ossicle::models::triple_pendulum
 
 namespace {
@@ -539,6 +755,9 @@ constexpr const char* point_names[] = {"O", "G1", "P1", "G2", "P2", "G3", "P3"};
 constexpr const char* body_names[] = {"link1", "link2", "link3"};
 constexpr int body_mass_centre[] = {1, 3, 5};
 constexpr const char** dependent_names = nullptr;
+constexpr const char** particle_names = nullptr;
+constexpr const char** spring_names = nullptr;
+constexpr const char** damper_names = nullptr;
 const ossicle_model table = {
     OSSICLE_MODEL_ABI_VERSION, "triple_pendulum",
     "Planar triple pendulum (thesis paper 4): three rods, revolute joints, gravity",
@@ -560,6 +779,11 @@ const ossicle_model table = {
     ossicle::models::triple_pendulum::body_angular_velocities,
     ossicle::models::triple_pendulum::dependent_coordinates,
     ossicle::models::triple_pendulum::christoffel,
+    0, 0, 0,
+    particle_names, spring_names, damper_names,
+    ossicle::models::triple_pendulum::residual_jacobian,
+    ossicle::models::triple_pendulum::mass_properties,
+    ossicle::models::triple_pendulum::element_coefficients,
 };
 }  // namespace
 

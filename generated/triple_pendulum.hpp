@@ -15,6 +15,9 @@ inline constexpr int n_parameters = 11;
 inline constexpr int n_inputs = 0;
 inline constexpr int n_points = 7;
 inline constexpr int n_bodies = 3;
+inline constexpr int n_particles = 0;
+inline constexpr int n_springs = 0;
+inline constexpr int n_dampers = 0;
 
 // q, u: q1 [rad], q2 [rad], q3 [rad]
 // points (3 each, on N): O, G1, P1, G2, P2, G3, P3
@@ -63,6 +66,13 @@ void body_angular_velocities(double t, const double* q, const double* u, const d
 void dependent_coordinates(const double* q, const double* p, double* out) noexcept;
 // [i,lm] at (i*n + l)*n + m
 void christoffel(double t, const double* q, const double* p, double* out) noexcept;
+// Jq = ∂(F − M a)/∂q, Ju = ∂F/∂u at acceleration a: n×n each, row-major
+void residual_jacobian(double t, const double* q, const double* u, const double* p, const double* in, const double* a, double* Jq, double* Ju) noexcept;
+// per body m, Ixx, Iyy, Izz, Ixy, Iyz, Izx (about its mass centre, on its frame);
+// then each particle's mass: 7·n_bodies + n_particles
+void mass_properties(const double* p, double* out) noexcept;
+// each spring's stiffness, then each damper's damping (NaN: not from p alone)
+void element_coefficients(const double* p, double* out) noexcept;
 
 // The model's table for the runtime (also as the C symbol ossicle_model_triple_pendulum).
 const ossicle_model& model() noexcept;

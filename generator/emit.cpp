@@ -316,13 +316,15 @@ std::string list(const std::vector<T>& v, F f) {
 
 namespace {
 
-enum Arg : unsigned { T = 1, Q = 2, U = 4, P = 8, IN = 16 };
+enum Arg : unsigned { T = 1, Q = 2, U = 4, P = 8, IN = 16, A = 32 };
 
 struct Kernel {
-  std::string name, signature;
+  std::string name;
   unsigned args;
   std::vector<std::pair<std::string, ex>> outputs;
   bool returns_value = false;  // a scalar: `return <outputs[0]>;`
+  std::vector<std::string> out_arrays = {"out"};  // the output arguments, in order
+  bool cold = false;           // called once per analysis: compiled unoptimized
 };
 
 std::string signature(const std::string& ret, const std::string& name, unsigned args,
@@ -333,10 +335,53 @@ std::string signature(const std::string& ret, const std::string& name, unsigned 
   if (args & U) a.push_back("[[maybe_unused]] const double* u");
   if (args & P) a.push_back("[[maybe_unused]] const double* p");
   if (args & IN) a.push_back("[[maybe_unused]] const double* in");
+  if (args & A) a.push_back("[[maybe_unused]] const double* a");
   for (const auto& o : outs) a.push_back("[[maybe_unused]] double* " + o);
   std::string s = ret + " " + name + "(";
   for (std::size_t i = 0; i < a.size(); ++i) s += (i ? ", " : "") + a[i];
   return s + ") noexcept";
+}
+
+// Stands for a value the kernel cannot compute from its arguments; printed as NAN.
+const GiNaC::symbol& not_a_number() {
+  static const GiNaC::symbol s("not_a_number");
+  return s;
+}
+
+// True when e contains no symbol but the model's parameters (no coordinate, speed, time
+// or input), i.e. when a kernel of p alone can evaluate it.
+bool parameters_only(const ex& e, const System& sys) {
+  if (GiNaC::is_a<GiNaC::symbol>(e))
+    return std::any_of(sys.parameters.begin(), sys.parameters.end(),
+                       [&](const Parameter& p) { return e.is_equal(p.symbol); });
+  for (std::size_t i = 0; i < e.nops(); ++i)
+    if (!parameters_only(e.op(i), sys)) return false;
+  return true;
+}
+
+// Jq = ∂(F − M a)/∂q and Ju = ∂F/∂u (model_abi.h), through the program's forward-mode
+// derivatives; the accelerations u̇ stand for the argument a. The residual is defined per
+// row first so that each of its n derivatives along q_j is one chain-rule pass over
+// temporaries shared by all rows (the memo of Program::diff), not n² separate ones.
+std::vector<std::pair<std::string, ex>> residual_jacobian(Derivation& d) {
+  Kinematics& k = d.kinematics();
+  Program& program = d.program();
+  const std::size_t n = d.size();
+  const auto& M = d.kane().mass_matrix;
+  const auto& F = d.kane().forcing;
+  std::vector<std::pair<std::string, ex>> jq, ju;
+  for (std::size_t i = 0; i < n; ++i) {
+    ex residual = F[i];
+    for (std::size_t l = 0; l < n; ++l) residual -= M[i * n + l] * k.ud(l);
+    residual = program.define(residual);
+    for (std::size_t j = 0; j < n; ++j) {
+      const std::string at = "[" + std::to_string(i * n + j) + "]";
+      jq.emplace_back("Jq" + at, program.diff(residual, k.q(j)));
+      ju.emplace_back("Ju" + at, program.diff(F[i], k.u(j)));
+    }
+  }
+  jq.insert(jq.end(), ju.begin(), ju.end());
+  return jq;
 }
 
 }  // namespace
@@ -357,15 +402,15 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
     for (std::size_t i = 0; i < v.size(); ++i) r.emplace_back(a + "[" + std::to_string(i) + "]", v[i]);
     return r;
   };
-  kernels.push_back({"mass_matrix", "", T | Q | P, array("M", d.kane().mass_matrix)});
-  kernels.push_back({"forcing", "", T | Q | U | P | IN, array("F", d.kane().forcing)});
-  kernels.push_back({"velocity_terms", "", T | Q | U | P, array("out", d.kane().velocity_terms)});
-  kernels.push_back({"applied_loads", "", T | Q | U | P | IN, array("out", d.loads())});
-  kernels.push_back({"kinetic_energy", "", T | Q | U | P, {{"", d.energies().kinetic}}, true});
-  kernels.push_back({"potential_energy", "", T | Q | P, {{"", d.energies().potential}}, true});
-  kernels.push_back({"rayleigh_function", "", T | Q | U | P, {{"", d.energies().rayleigh}}, true});
+  kernels.push_back({"mass_matrix", T | Q | P, array("M", d.kane().mass_matrix), false, {"M"}});
+  kernels.push_back({"forcing", T | Q | U | P | IN, array("F", d.kane().forcing), false, {"F"}});
+  kernels.push_back({"velocity_terms", T | Q | U | P, array("out", d.kane().velocity_terms)});
+  kernels.push_back({"applied_loads", T | Q | U | P | IN, array("out", d.loads())});
+  kernels.push_back({"kinetic_energy", T | Q | U | P, {{"", d.energies().kinetic}}, true, {}});
+  kernels.push_back({"potential_energy", T | Q | P, {{"", d.energies().potential}}, true, {}});
+  kernels.push_back({"rayleigh_function", T | Q | U | P, {{"", d.energies().rayleigh}}, true, {}});
   {
-    Kernel lk{"linearized", "", Q | P, array("M", lin.M)};
+    Kernel lk{"linearized", Q | P, array("M", lin.M), false, {"M", "C", "K", "B"}, true};
     for (auto& o : array("C", lin.C)) lk.outputs.push_back(o);
     for (auto& o : array("K", lin.K)) lk.outputs.push_back(o);
     for (auto& o : array("B", lin.B)) lk.outputs.push_back(o);
@@ -387,16 +432,41 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
     const Vec3 wn = k.express(w, 0);
     omegas.insert(omegas.end(), wn.begin(), wn.end());
   }
-  kernels.push_back({"point_positions", "", T | Q | P, array("out", positions)});
-  kernels.push_back({"point_velocities", "", T | Q | U | P, array("out", velocities)});
-  kernels.push_back({"body_angular_velocities", "", T | Q | U | P, array("out", omegas)});
+  kernels.push_back({"point_positions", T | Q | P, array("out", positions)});
+  kernels.push_back({"point_velocities", T | Q | U | P, array("out", velocities)});
+  kernels.push_back({"body_angular_velocities", T | Q | U | P, array("out", omegas)});
   std::vector<ex> dependent;
   for (const int c : d.elimination().dependent)
     dependent.push_back(program.define(d.elimination().values.at(sys.coordinates[static_cast<std::size_t>(c)].q)));
-  kernels.push_back({"dependent_coordinates", "", Q | P, array("out", dependent)});
+  kernels.push_back({"dependent_coordinates", Q | P, array("out", dependent)});
   const bool with_christoffel = static_cast<int>(n) <= options.christoffel_limit;
   if (with_christoffel)
-    kernels.push_back({"christoffel", "", T | Q | P, array("out", christoffel_symbols(k, d.kane()))});
+    kernels.push_back({"christoffel", T | Q | P, array("out", christoffel_symbols(k, d.kane())),
+                       false, {"out"}, true});
+  // ABI version 3: after the version-2 entries, as in the table
+  const bool with_jacobian = static_cast<int>(n) <= options.jacobian_limit;
+  if (with_jacobian)
+    kernels.push_back({"residual_jacobian", T | Q | U | P | IN | A, residual_jacobian(d), false,
+                       {"Jq", "Ju"}});
+  {
+    std::vector<ex> masses;
+    for (const Body& b : sys.bodies) {
+      // Mat3 is row-major: xx, yy, zz on the diagonal, then xy, yz, zx
+      const Mat3& I = b.inertia;
+      masses.insert(masses.end(), {b.mass, I[0], I[4], I[8], I[1], I[5], I[2]});
+    }
+    for (const Particle& pt : sys.particles) masses.push_back(pt.mass);
+    kernels.push_back({"mass_properties", P, array("out", masses)});
+  }
+  {
+    // a coefficient of the state (a stiffening spring) cannot be judged from p alone
+    std::vector<ex> coefficients;
+    for (const auto* elements : {&sys.springs, &sys.dampers})
+      for (const Element& e : *elements)
+        coefficients.push_back(parameters_only(e.coefficient, sys) ? e.coefficient
+                                                                   : ex(not_a_number()));
+    kernels.push_back({"element_coefficients", P, array("out", coefficients)});
+  }
 
   // the symbols each argument stands for
   std::vector<std::pair<ex, std::string>> args;
@@ -409,6 +479,8 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
     args.emplace_back(sys.parameters[i].symbol, "p[" + std::to_string(i) + "]");
   for (std::size_t i = 0; i < sys.inputs.size(); ++i)
     args.emplace_back(sys.inputs[i].symbol, "in[" + std::to_string(i) + "]");
+  for (std::size_t i = 0; i < n; ++i) args.emplace_back(k.ud(i), "a[" + std::to_string(i) + "]");
+  args.emplace_back(not_a_number(), "NAN");
 
   const std::string banner =
       "// Generated by ossicle-generate " + options.generator_version + " from " +
@@ -424,6 +496,7 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
       << "}  // namespace\n\n"
       << "// Kernels called once per analysis (linearization, Christoffel symbols) are large\n"
       << "// and cold: optimizing them costs minutes of compile time and saves microseconds.\n"
+      << "// So is a residual Jacobian too long for the optimizer (see model_abi.h).\n"
       << "#if defined(__clang__)\n#define OSSICLE_COLD __attribute__((cold, optnone))\n"
       << "#elif defined(__GNUC__)\n#define OSSICLE_COLD __attribute__((cold, optimize(\"O0\")))\n"
       << "#else\n#define OSSICLE_COLD\n#endif\n\n";
@@ -433,30 +506,27 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
       const std::string& s = a.second;
       const bool ok = (s == "t" && (kern.args & T)) || (s[0] == 'q' && (kern.args & Q)) ||
                       (s[0] == 'u' && (kern.args & U)) || (s[0] == 'p' && (kern.args & P)) ||
-                      (s.rfind("in[", 0) == 0 && (kern.args & IN));
+                      (s.rfind("in[", 0) == 0 && (kern.args & IN)) ||
+                      (s.rfind("a[", 0) == 0 && (kern.args & A)) || s == "NAN";
       if (ok) allowed.push_back(a);
     }
     KernelStats stats;
     stats.name = kern.name;
     KernelPrinter printer(program, allowed, stats);
-    std::vector<std::string> outs;
     std::string body;
     try {
-      if (kern.returns_value) {
-        body = printer.body({{"const double result", kern.outputs[0].second}});
-      } else {
-        outs.push_back(kern.name == "mass_matrix" || kern.name == "linearized" ? "M"
-                       : kern.name == "forcing"                                ? "F"
-                                                                               : "out");
-        if (kern.name == "linearized") outs = {"M", "C", "K", "B"};
-        body = printer.body(kern.outputs);
-      }
+      body = kern.returns_value ? printer.body({{"const double result", kern.outputs[0].second}})
+                                : printer.body(kern.outputs);
     } catch (const std::exception& e) {
       throw std::runtime_error("model '" + name + "', kernel " + kern.name + ": " + e.what());
     }
-    const bool cold = kern.name == "linearized" || kern.name == "christoffel";
+    // the runtime's stiff integrator calls the Jacobian once a step, so it is optimized
+    // unless it is so long that optimizing it would cost minutes of compile time
+    const bool cold = kern.cold || (kern.name == "residual_jacobian" &&
+                                    stats.statements > options.hot_jacobian_statements);
     src << (cold ? "OSSICLE_COLD " : "")
-        << signature(kern.returns_value ? "double" : "void", kern.name, kern.args, outs) << " {\n"
+        << signature(kern.returns_value ? "double" : "void", kern.name, kern.args, kern.out_arrays)
+        << " {\n"
         << body;
     if (kern.returns_value) src << "  return result;\n";
     src << "}\n\n";
@@ -492,6 +562,9 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
   table("const char*", "body_names", names(sys.bodies), sys.bodies.size());
   table("int", "body_mass_centre", list(sys.bodies, [](const Body& b) { return std::to_string(b.mass_centre); }), sys.bodies.size());
   table("const char*", "dependent_names", names(dep), dep.size());
+  table("const char*", "particle_names", names(sys.particles), sys.particles.size());
+  table("const char*", "spring_names", names(sys.springs), sys.springs.size());
+  table("const char*", "damper_names", names(sys.dampers), sys.dampers.size());
   src << "const ossicle_model table = {\n"
       << "    OSSICLE_MODEL_ABI_VERSION, " << quoted(name) << ",\n    "
       << quoted(sys.definition().description) << ",\n    " << quoted(hash) << ", "
@@ -501,8 +574,21 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
       << "    coordinate_names, coordinate_units, reference_coordinates,\n"
       << "    parameter_names, parameter_units, parameter_defaults, input_names, input_units,\n"
       << "    point_names, body_names, body_mass_centre, dependent_names,\n";
-  for (const Kernel& kern : kernels) src << "    " << ns << kern.name << ",\n";
-  if (!with_christoffel) src << "    nullptr,\n";
+  // the entry points in the table's order; a kernel too large to emit is a null pointer
+  auto entry = [&](const std::string& kernel, bool emitted) {
+    src << "    " << (emitted ? ns + kernel : std::string("nullptr")) << ",\n";
+  };
+  for (const char* v2 : {"mass_matrix", "forcing", "velocity_terms", "applied_loads",
+                         "kinetic_energy", "potential_energy", "rayleigh_function", "linearized",
+                         "point_positions", "point_velocities", "body_angular_velocities",
+                         "dependent_coordinates"})
+    entry(v2, true);
+  entry("christoffel", with_christoffel);
+  src << "    " << sys.particles.size() << ", " << sys.springs.size() << ", " << sys.dampers.size()
+      << ",\n    particle_names, spring_names, damper_names,\n";
+  entry("residual_jacobian", with_jacobian);
+  entry("mass_properties", true);
+  entry("element_coefficients", true);
   src << "};\n}  // namespace\n\n"
       << "const ossicle_model& " << ns << "model() noexcept { return table; }\n"
       << "extern \"C\" const ossicle_model* ossicle_model_" << name
@@ -518,7 +604,10 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
       << "inline constexpr int n_parameters = " << sys.parameters.size() << ";\n"
       << "inline constexpr int n_inputs = " << sys.inputs.size() << ";\n"
       << "inline constexpr int n_points = " << sys.points.size() << ";\n"
-      << "inline constexpr int n_bodies = " << sys.bodies.size() << ";\n\n";
+      << "inline constexpr int n_bodies = " << sys.bodies.size() << ";\n"
+      << "inline constexpr int n_particles = " << sys.particles.size() << ";\n"
+      << "inline constexpr int n_springs = " << sys.springs.size() << ";\n"
+      << "inline constexpr int n_dampers = " << sys.dampers.size() << ";\n\n";
   hdr << "// q, u: " << list(gen, [](const Coordinate& c) { return c.name + " [" + c.unit + "]"; })
       << "\n";
   if (!sys.inputs.empty())
@@ -536,9 +625,6 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
   }
   hdr << "  const double* data() const { return values.data(); }\n};\n\n";
   for (const Kernel& kern : kernels) {
-    std::vector<std::string> outs;
-    if (!kern.returns_value) outs = {kern.name == "linearized" ? "M" : kern.name == "mass_matrix" ? "M" : kern.name == "forcing" ? "F" : "out"};
-    if (kern.name == "linearized") outs = {"M", "C", "K", "B"};
     static const std::unordered_map<std::string, std::string> docs = {
         {"mass_matrix", "M(t, q): n×n, row-major"},
         {"forcing", "F(t, q, u, in), with M u' = F: n"},
@@ -552,8 +638,15 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
         {"point_velocities", "each point's velocity in N, on N: 3·n_points"},
         {"body_angular_velocities", "each body's angular velocity, on N: 3·n_bodies"},
         {"dependent_coordinates", "the coordinates eliminated by constraints"},
-        {"christoffel", "[i,lm] at (i*n + l)*n + m"}};
-    std::string sig = signature(kern.returns_value ? "double" : "void", kern.name, kern.args, outs);
+        {"christoffel", "[i,lm] at (i*n + l)*n + m"},
+        {"residual_jacobian", "Jq = ∂(F − M a)/∂q, Ju = ∂F/∂u at acceleration a: n×n each, row-major"},
+        {"mass_properties",
+         "per body m, Ixx, Iyy, Izz, Ixy, Iyz, Izx (about its mass centre, on its frame);\n"
+         "// then each particle's mass: 7·n_bodies + n_particles"},
+        {"element_coefficients",
+         "each spring's stiffness, then each damper's damping (NaN: not from p alone)"}};
+    std::string sig =
+        signature(kern.returns_value ? "double" : "void", kern.name, kern.args, kern.out_arrays);
     for (std::size_t at; (at = sig.find("[[maybe_unused]] ")) != std::string::npos;)
       sig.erase(at, 17);
     hdr << "// " << docs.at(kern.name) << "\n" << sig << ";\n";

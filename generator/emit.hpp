@@ -22,6 +22,11 @@ struct EmitOptions {
   std::string generator_version;
   std::string source_name;             // the model file as named in the banner
   int christoffel_limit = 12;          // emit [i,lm] only up to this many coordinates
+  // residual_jacobian: emitted only up to this many coordinates, and optimized only up to
+  // this many statements (cold, OSSICLE_COLD, above). An optimizing compiler's time grows
+  // faster than linearly with one function's length: see model_abi.h for measurements.
+  int jacobian_limit = 12;
+  std::size_t hot_jacobian_statements = 1500;
 };
 
 struct EmittedModel {

@@ -4,6 +4,17 @@ include(GoogleTest)
 foreach(links 2 3)
   ossicle_chain_kernels(${links})
 endforeach()
+# The test mechanisms' kernels too, so that every kernel contract (the ABI-3 Jacobian,
+# mass properties and element coefficients above all) is checked on joints, particles,
+# springs, dampers, inputs and prescribed motions the pendulum and the chains lack.
+set(test_mechanisms air_table_puck cart_pendulum free_rigid_body gimbal_rotor ossicle_lever
+                    rack_pinion scotch_yoke turntable)
+set(test_mechanism_libs "")
+foreach(mechanism ${test_mechanisms})
+  add_generated_model(${mechanism} MODEL ${PROJECT_SOURCE_DIR}/tests/models/${mechanism}.toml
+                      OUTPUT_DIR ${PROJECT_BINARY_DIR}/test_kernels)
+  list(APPEND test_mechanism_libs ossicle_model_${mechanism})
+endforeach()
 
 function(ossicle_test name)
   add_executable(${name} ${name}.cpp)
@@ -23,6 +34,8 @@ ossicle_test(test_closed_forms)
 ossicle_test(test_kane_lagrange)
 ossicle_test(test_christoffel)
 ossicle_test(test_emitted_kernels ossicle_model_triple_pendulum ossicle_model_chain_3)
+ossicle_test(test_jacobian ossicle_model_triple_pendulum ossicle_model_chain_2
+             ossicle_model_chain_3 ${test_mechanism_libs})
 ossicle_test(test_kinematics)
 ossicle_test(test_conservation ossicle_model_triple_pendulum ossicle_model_chain_3)
 ossicle_test(test_constraints)

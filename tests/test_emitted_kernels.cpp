@@ -220,6 +220,18 @@ Values Snapshot(const ossicle_model& m, const State& s, double fill) {
   add(Output(static_cast<std::size_t>(m.n_dependent), fill,
              [&](double* o) { m.dependent_coordinates(q, p, o); }));
   if (m.christoffel) add(Output(n * n * n, fill, [&](double* o) { m.christoffel(0.0, q, p, o); }));
+  if (m.residual_jacobian) {
+    // an acceleration of its own, so that the M·a part is exercised too
+    Values a(n), jq(n * n, fill), ju(n * n, fill);
+    for (std::size_t i = 0; i < n; ++i) a[i] = s.u[i] - 0.5 * s.q[i];
+    m.residual_jacobian(s.t, q, u, p, in, a.data(), jq.data(), ju.data());
+    add(jq);
+    add(ju);
+  }
+  add(Output(7 * static_cast<std::size_t>(m.n_bodies) + static_cast<std::size_t>(m.n_particles),
+             fill, [&](double* o) { m.mass_properties(p, o); }));
+  add(Output(static_cast<std::size_t>(m.n_springs + m.n_dampers), fill,
+             [&](double* o) { m.element_coefficients(p, o); }));
   return all;
 }
 
@@ -387,7 +399,19 @@ TEST_P(EmittedKernels, TableMatchesHeaderAndModel) {
     EXPECT_EQ(m.body_names[i], sys.bodies[i].name);
     EXPECT_EQ(m.body_mass_centre[i], sys.bodies[i].mass_centre) << m.body_names[i];
   }
-  EXPECT_NE(m.christoffel, nullptr);  // both models are below the emission limit
+  EXPECT_NE(m.christoffel, nullptr);  // both models are below the emission limits
+  EXPECT_NE(m.residual_jacobian, nullptr);
+  // ABI version 3 (their values: test_jacobian.cpp)
+  EXPECT_EQ(static_cast<std::size_t>(m.n_particles), sys.particles.size());
+  EXPECT_EQ(static_cast<std::size_t>(m.n_springs), sys.springs.size());
+  EXPECT_EQ(static_cast<std::size_t>(m.n_dampers), sys.dampers.size());
+  if (HasFailure()) return;
+  for (std::size_t i = 0; i < sys.particles.size(); ++i)
+    EXPECT_EQ(m.particle_names[i], sys.particles[i].name);
+  for (std::size_t i = 0; i < sys.springs.size(); ++i)
+    EXPECT_EQ(m.spring_names[i], sys.springs[i].name);
+  for (std::size_t i = 0; i < sys.dampers.size(); ++i)
+    EXPECT_EQ(m.damper_names[i], sys.dampers[i].name);
 }
 
 // The same call twice gives the same bits, whatever the output buffers held before.
@@ -457,6 +481,9 @@ INSTANTIATE_TEST_SUITE_P(Models, EmittedKernels, testing::ValuesIn(Cases()),
     EXPECT_TRUE(t.body_angular_velocities == &ns::body_angular_velocities); \
     EXPECT_TRUE(t.dependent_coordinates == &ns::dependent_coordinates);     \
     EXPECT_TRUE(t.christoffel == &ns::christoffel);                         \
+    EXPECT_TRUE(t.residual_jacobian == &ns::residual_jacobian);             \
+    EXPECT_TRUE(t.mass_properties == &ns::mass_properties);                 \
+    EXPECT_TRUE(t.element_coefficients == &ns::element_coefficients);       \
   } while (false)
 
 TEST(EmittedTable, EntryPointsAreTheHeaderFunctions) {

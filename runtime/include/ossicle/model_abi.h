@@ -12,7 +12,7 @@
 extern "C" {
 #endif
 
-#define OSSICLE_MODEL_ABI_VERSION 2
+#define OSSICLE_MODEL_ABI_VERSION 3
 
 typedef struct ossicle_model {
   int abi_version;
@@ -66,6 +66,43 @@ typedef struct ossicle_model {
   /* Christoffel symbols of the first kind [i,lm] at (i*n + l)*n + m, or NULL when the
      model is too large for them to be emitted */
   void (*christoffel)(double t, const double* q, const double* p, double* out);
+
+  /* --- added in version 3 (after every version-2 field, so that code written against
+     version 2 finds its fields where they were) --- */
+  int n_particles, n_springs, n_dampers;
+  /* in the model file's order; NULL when the count is 0 (as every array of this table) */
+  const char* const* particle_names;
+  const char* const* spring_names;
+  const char* const* damper_names;
+  /* The Jacobian of the residual r(a) = F(t, q, u, p, in) − M(t, q, p)·a at a given
+     acceleration a (n): Jq = ∂r/∂q and Ju = ∂r/∂u = ∂F/∂u, both n×n, row = equation i,
+     column = coordinate j. With a = u' = M⁻¹F it gives the Jacobian of the state equations
+     (q, u)' = (u, M⁻¹F) that stiff integrators (Rosenbrock) ask for:
+       [[0, I], [M⁻¹·Jq, M⁻¹·Ju]].
+     Derived symbolically (forward mode through the generator's program, not by finite
+     differences). Units: entry (i, j) of Jq is [F_i]/[q_j], of Ju [F_i]/[u_j].
+     Size: the derivative is long (about 8× the forcing kernel's statements for a 3D chain)
+     and an optimizing compiler's time grows faster than linearly with one function's
+     length: for the 18-coordinate chain_6 it took the kernel file from 9 s to more than
+     6 minutes at -O3 (36 s even unoptimized, 850 MB). So the Jacobian is
+       - optimized when it has at most 1500 statements (the triple pendulum, the
+         8-coordinate middle-ear model), since the integrator calls it every step;
+       - emitted cold (unoptimized, like `linearized`) when longer (chain_3: 2.5 k);
+       - NULL when the model has more than 12 coordinates (as `christoffel`): the caller
+         then forms it by differences of forcing and mass_matrix. */
+  void (*residual_jacobian)(double t, const double* q, const double* u, const double* p,
+                            const double* in, const double* a, double* Jq, double* Ju);
+  /* The inertia the parameters give, for checking a parameter set before running it:
+     per body (in the order of body_names) 7 numbers, the mass and then the inertia about
+     its mass centre on its own frame's unit vectors, Ixx, Iyy, Izz, Ixy, Iyz, Izx (tensor
+     components, so Ixy = −∫xy dm); then each particle's mass (particle_names order):
+     7·n_bodies + n_particles. Units: the model's mass and mass·length². */
+  void (*mass_properties)(const double* p, double* out);
+  /* Each spring's stiffness (spring_names order), then each damper's damping coefficient
+     (damper_names order), as the parameters give them: n_springs + n_dampers. NaN for a
+     coefficient that depends on more than the parameters (a coordinate, time, an input):
+     it cannot be judged from p alone. */
+  void (*element_coefficients)(const double* p, double* out);
 } ossicle_model;
 
 #ifdef __cplusplus
