@@ -28,6 +28,9 @@ void usage(std::ostream& out) {
          "  --tolerance X    relative tolerance of the cross-check (default 1e-10)\n"
          "  --no-symbolic    skip the symbolic check Kane − Lagrange = 0 (it is made\n"
          "                   when the equations are small enough for it to be cheap)\n"
+         "  --lock Z1,Z2=V   lock coordinates (thesis §3.2.3 state set): each is replaced by\n"
+         "                   its value (default: its reference value) before the kinematics\n"
+         "  --set P1=V,...   substitute parameters by numbers (e.g. beta=0 for model 1)\n"
          "  --print          print the linear equations to stdout\n"
          "  --quiet          print nothing but errors\n";
 }
@@ -44,6 +47,7 @@ int main(int argc, char** argv) {
   int chain = 0, states = 20;
   double tolerance = 1e-10;
   bool symbolic = true, print = false, quiet = false;
+  Restriction restriction;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -61,6 +65,19 @@ int main(int argc, char** argv) {
       else if (a == "--chain") chain = std::stoi(value());
       else if (a == "--symbolic") symbolic = true;  // the default; kept for scripts
       else if (a == "--no-symbolic") symbolic = false;
+      else if (a == "--lock" || a == "--set") {
+        const std::string list = value();
+        try {
+          if (a == "--lock") {
+            for (const auto& l : parse_locks(list)) restriction.locks.push_back(l);
+          } else {
+            for (const auto& s : parse_substitutions(list)) restriction.substitutions.push_back(s);
+          }
+        } catch (const std::invalid_argument& e) {
+          std::cerr << "ossicle-generate: " << a << " " << e.what() << "\n";
+          return 2;
+        }
+      }
       else if (a == "--print") print = true;
       else if (a == "--quiet") quiet = true;
       else if (a == "--help" || a == "-h") { usage(std::cout); return 0; }
@@ -85,7 +102,7 @@ int main(int argc, char** argv) {
   try {
     const auto t0 = std::chrono::steady_clock::now();
     const ModelDef def = chain ? make_chain(chain) : read_model_file(model_path);
-    const System sys(def);
+    const System sys(def, restriction);
     Derivation d(sys);
     const auto t1 = std::chrono::steady_clock::now();
     const CrossCheck check = cross_check(d, states, 20261214u, symbolic);
@@ -94,6 +111,9 @@ int main(int argc, char** argv) {
       std::cout << "model " << sys.name() << ": " << d.size() << " coordinates, "
                 << sys.bodies.size() << " bodies, " << sys.particles.size() << " particles\n";
       for (const auto& r : d.elimination().report) std::cout << "  eliminated " << r << "\n";
+      for (const auto& [name, v] : sys.locked) std::cout << "  locked " << name << " = " << v << "\n";
+      for (const auto& [name, v] : sys.substituted)
+        std::cout << "  substituted " << name << " = " << v << "\n";
       std::cout << "  derived: kinematics " << d.timings().kinematics_s << " s, Kane "
                 << d.timings().kane_s << " s, Lagrange " << d.timings().lagrange_s << " s ("
                 << d.program().size() << " intermediate quantities)\n"

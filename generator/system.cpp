@@ -2,6 +2,9 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <stdexcept>
 #include <functional>
 #include <set>
 #include <sstream>
@@ -53,6 +56,57 @@ std::string text_of(const ex& e) {
 
 ex read_sign(const GiNaC::exvector& args) { return GiNaC::csgn(args[0]); }
 
+// A double as the exact rational it is (m · 2^e), so that a coordinate locked at 0 or a
+// parameter set to 0 cancels exactly (cos(0) = 1, not a floating 1.0).
+GiNaC::numeric exact_number(double v) {
+  if (v == 0) return 0;
+  int e = 0;
+  const double m = std::frexp(v, &e);
+  const long mantissa = static_cast<long>(std::ldexp(m, 53));
+  return GiNaC::numeric(mantissa) * GiNaC::numeric(2).power(e - 53);
+}
+
+std::string trimmed(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t");
+  if (b == std::string::npos) return "";
+  return s.substr(b, s.find_last_not_of(" \t") - b + 1);
+}
+
+// "a,b=1,c" -> [(a, none), (b, 1), (c, none)]; each name must be an identifier
+std::vector<std::pair<std::string, std::string>> split_items(const std::string& text) {
+  std::vector<std::pair<std::string, std::string>> items;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string item = trimmed(text.substr(start, comma - start));
+    const std::size_t eq = item.find('=');
+    const std::string name = trimmed(item.substr(0, eq));
+    const bool ident = !name.empty() && !std::isdigit(static_cast<unsigned char>(name[0])) &&
+                       std::all_of(name.begin(), name.end(), [](char c) {
+                         return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+                       });
+    if (!ident) throw std::invalid_argument("'" + item + "': expected NAME or NAME=VALUE");
+    items.emplace_back(name, eq == std::string::npos ? "" : trimmed(item.substr(eq + 1)));
+    if (eq != std::string::npos && items.back().second.empty())
+      throw std::invalid_argument("'" + item + "': no value after '='");
+    start = comma + 1;
+  }
+  return items;
+}
+
+double number_of(const std::string& item, const std::string& text) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !std::isfinite(v))
+    throw std::invalid_argument("'" + item + "': '" + text + "' is not a finite number");
+  return v;
+}
+
 const GiNaC::prototype_table& prototypes() {
   static const GiNaC::prototype_table table = [] {
     GiNaC::prototype_table t = GiNaC::get_default_reader();
@@ -63,6 +117,29 @@ const GiNaC::prototype_table& prototypes() {
 }
 
 }  // namespace
+
+std::vector<Restriction::Lock> parse_locks(const std::string& text) {
+  std::vector<Restriction::Lock> locks;
+  for (const auto& [name, value] : split_items(text)) {
+    Restriction::Lock l;
+    l.coordinate = name;
+    if (!value.empty()) {
+      l.has_value = true;
+      l.value = number_of(name, value);
+    }
+    locks.push_back(l);
+  }
+  return locks;
+}
+
+std::vector<std::pair<std::string, double>> parse_substitutions(const std::string& text) {
+  std::vector<std::pair<std::string, double>> subs;
+  for (const auto& [name, value] : split_items(text)) {
+    if (value.empty()) throw std::invalid_argument("'" + name + "': expected NAME=VALUE");
+    subs.emplace_back(name, number_of(name, value));
+  }
+  return subs;
+}
 
 // --- System ------------------------------------------------------------------
 
@@ -75,7 +152,7 @@ void System::declare(const std::string& name, const std::string& kind,
   names_.emplace(name, std::make_pair(kind, where));
 }
 
-System::System(const ModelDef& def) : def_(def) {
+System::System(const ModelDef& def, const Restriction& restriction) : def_(def) {
   const SourceLocation model_where{def.source_file, 0};
   if (def.name.empty()) throw ModelError(model_where, "the model has no name");
   if (def.units != "mg-mm-ms" && def.units != "SI")
@@ -103,9 +180,52 @@ System::System(const ModelDef& def) : def_(def) {
   for (const char* reserved : {"I", "Pi", "Euler", "Catalan"})
     declare(reserved, "constant", model_where);
 
+  // the restriction: every name must be a coordinate (not eliminated) or a parameter
+  const std::string restricted = "restriction of model '" + def.name + "'";
+  std::map<std::string, double> lock_value, substitute_value;
+  for (const Restriction::Lock& l : restriction.locks) {
+    const auto c = std::find_if(def.coordinates.begin(), def.coordinates.end(),
+                                [&](const CoordinateDef& k) { return k.name == l.coordinate; });
+    if (c == def.coordinates.end()) {
+      std::string names;
+      for (const CoordinateDef& k : def.coordinates) names += (names.empty() ? "" : ", ") + k.name;
+      throw ModelError(model_where, restricted + ": cannot lock '" + l.coordinate +
+                                        "': not a coordinate; expected one of " + names);
+    }
+    for (const ConstraintDef& k : def.constraints)
+      for (const std::string& e : k.eliminates)
+        if (e == l.coordinate)
+          throw ModelError(k.where, restricted + ": cannot lock '" + l.coordinate +
+                                        "': it is eliminated by constraint '" + k.name + "'");
+    if (!lock_value.emplace(l.coordinate, l.has_value ? l.value : c->reference).second)
+      throw ModelError(model_where, restricted + ": coordinate '" + l.coordinate +
+                                        "' is locked twice");
+  }
+  for (const auto& [name, value] : restriction.substitutions) {
+    const bool known = std::any_of(def.parameters.begin(), def.parameters.end(),
+                                   [&](const ParameterDef& k) { return k.name == name; });
+    if (!known)
+      throw ModelError(model_where, restricted + ": cannot set '" + name +
+                                        "': not a parameter of the model");
+    if (!substitute_value.emplace(name, value).second)
+      throw ModelError(model_where, restricted + ": parameter '" + name + "' is set twice");
+  }
+  if (lock_value.size() == def.coordinates.size())
+    throw ModelError(model_where, restricted + ": every coordinate is locked");
+
   // symbols, in one fixed order
   for (const CoordinateDef& c : def.coordinates) {
     declare(c.name, "coordinate", c.where);
+    if (const auto l = lock_value.find(c.name); l != lock_value.end()) {
+      // held at its lock value with zero speed: a number wherever the model names it (a
+      // stand-in symbol keeps its dimension for the checks; apply_restriction() replaces it)
+      const symbol stand_in(c.name);
+      table_[c.name] = stand_in;
+      fixed_[stand_in] = exact_number(l->second);
+      dims_[c.name] = unit_of(c.unit, c.where, "coordinate '" + c.name + "'");
+      locked.emplace_back(c.name, l->second);
+      continue;
+    }
     Coordinate k{c.name, c.unit, unit_of(c.unit, c.where, "coordinate '" + c.name + "'"),
                  c.reference, c.description, symbol(c.name), symbol("u_" + c.name),
                  symbol("ud_" + c.name), false, c.where};
@@ -116,6 +236,14 @@ System::System(const ModelDef& def) : def_(def) {
   if (coordinates.empty()) throw ModelError(model_where, "the model has no coordinates");
   for (const ParameterDef& p : def.parameters) {
     declare(p.name, "parameter", p.where);
+    if (const auto s = substitute_value.find(p.name); s != substitute_value.end()) {
+      const symbol stand_in(p.name);  // as for a locked coordinate
+      table_[p.name] = stand_in;
+      fixed_[stand_in] = exact_number(s->second);
+      dims_[p.name] = unit_of(p.unit, p.where, "parameter '" + p.name + "'");
+      substituted.emplace_back(p.name, s->second);
+      continue;
+    }
     Parameter k{p.name, p.unit, p.description,
                 unit_of(p.unit, p.where, "parameter '" + p.name + "'"), p.value, symbol(p.name),
                 p.where};
@@ -138,7 +266,39 @@ System::System(const ModelDef& def) : def_(def) {
   resolve_elements();
   resolve_loads();
   resolve_constraints();
+  apply_restriction();
   validate_defaults();
+}
+
+// The numbers of the locked coordinates and substituted parameters go in only now, after
+// every dimension check: a length parameter set to 2.52 must still be a length while
+// 'gx*A_1 + gz*A_3' is checked (the number alone would be dimensionless).
+void System::apply_restriction() {
+  if (fixed_.empty()) return;
+  auto fix = [&](ex& e) { e = e.subs(fixed_); };
+  auto fix_vector = [&](Vector& v) {
+    for (auto& term : v.terms)
+      for (ex& c : term.second) fix(c);
+  };
+  for (Frame& f : frames) fix(f.amount);
+  for (Point& p : points) fix_vector(p.position);
+  for (Body& b : bodies) {
+    fix(b.mass);
+    for (ex& c : b.inertia) fix(c);
+  }
+  for (Particle& p : particles) fix(p.mass);
+  for (auto* elements : {&springs, &dampers})
+    for (Element& e : *elements) {
+      fix(e.coefficient), fix(e.expression), fix(e.free_length);
+      fix_vector(e.along);
+    }
+  for (AppliedForce& f : forces) fix_vector(f.vector);
+  for (AppliedTorque& t : torques) fix_vector(t.vector);
+  for (Constraint& c : constraints) {
+    fix(c.expression), fix(c.value);
+    fix_vector(c.along);
+  }
+  fix_vector(gravity);
 }
 
 int System::frame_index(const std::string& name) const {

@@ -127,16 +127,41 @@ struct Constraint {
   SourceLocation where;
 };
 
+// A state set and parameter substitution applied before any kinematics (thesis §3.2.3:
+// model 2 is model 3 with z8 = z9 = z10 = 0; model 1 also locks z7 and sets beta = 0).
+// A locked coordinate is replaced by its lock value (by default its reference value)
+// wherever it appears, so it is no longer a coordinate and has no speed; a substituted
+// parameter is replaced by a number and is no longer a parameter of the kernels.
+struct Restriction {
+  struct Lock {
+    std::string coordinate;
+    bool has_value = false;  // false: lock at the coordinate's reference value
+    double value = 0;
+  };
+  std::vector<Lock> locks;
+  std::vector<std::pair<std::string, double>> substitutions;  // parameter, value
+  bool empty() const { return locks.empty() && substitutions.empty(); }
+};
+
+// Reads "z8,z9=0.1,z10" (locks) or "beta=0,Mo9=0" (substitutions); throws
+// std::invalid_argument with the offending item.
+std::vector<Restriction::Lock> parse_locks(const std::string& text);
+std::vector<std::pair<std::string, double>> parse_substitutions(const std::string& text);
+
 class System {
  public:
-  // Resolves and validates a model; throws ModelError on the first problem.
-  explicit System(const ModelDef& def);
+  // Resolves and validates a model; throws ModelError on the first problem (also for a
+  // restriction that names an unknown or eliminated coordinate or an unknown parameter).
+  explicit System(const ModelDef& def, const Restriction& restriction = {});
 
   const ModelDef& definition() const { return def_; }
   const std::string& name() const { return def_.name; }
 
   GiNaC::symbol time{"t"};
-  std::vector<Coordinate> coordinates;  // all declared, including eliminated ones
+  std::vector<Coordinate> coordinates;  // all declared, including eliminated ones, less locked
+  // the coordinates a restriction locked, with the values they were locked at
+  std::vector<std::pair<std::string, double>> locked;
+  std::vector<std::pair<std::string, double>> substituted;  // parameters fixed as numbers
   std::vector<Parameter> parameters;
   std::vector<Input> inputs;
   std::vector<Frame> frames;            // frames[0] is N
@@ -176,12 +201,14 @@ class System {
   void resolve_elements();
   void resolve_loads();
   void resolve_constraints();
+  void apply_restriction();
   void validate_defaults() const;
 
   ModelDef def_;
   GiNaC::symtab table_;                                // names the parser knows
   std::map<std::string, std::pair<std::string, SourceLocation>> names_;  // kind, where
   std::map<std::string, Dimension> dims_;              // symbol name -> dimension
+  GiNaC::exmap fixed_;  // stand-ins of locked coordinates and substituted parameters -> numbers
   std::vector<std::array<GiNaC::symbol, 3>> unit_vectors_;  // per orientation frame
   std::map<std::string, int> frame_by_name_, point_by_name_;
 };
