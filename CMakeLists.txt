@@ -28,6 +28,7 @@ option(OSSICLE_BUILD_BENCH "Build the benchmarks" ON)
 add_subdirectory(generator)
 include(OssicleGeneratedModel)
 add_subdirectory(generated)
+add_subdirectory(runtime)
 
 if(OSSICLE_BUILD_TESTS)
   enable_testing()

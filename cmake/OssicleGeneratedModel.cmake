@@ -8,8 +8,10 @@
 # up-to-date tree is left untouched (and the drift test checks it is up to date).
 function(add_generated_model name)
   cmake_parse_arguments(ARG "" "MODEL;CHAIN;OUTPUT_DIR" "" ${ARGN})
+  set(committed FALSE)
   if(NOT ARG_OUTPUT_DIR)
     set(ARG_OUTPUT_DIR ${PROJECT_SOURCE_DIR}/generated)
+    set(committed TRUE)
   endif()
   if(ARG_CHAIN)
     set(input --chain ${ARG_CHAIN})
@@ -38,6 +40,12 @@ function(add_generated_model name)
                                                           ${PROJECT_SOURCE_DIR}/runtime/include)
   set_target_properties(ossicle_model_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   ossicle_warnings(ossicle_model_${name})
+  if(committed AND NOT ARG_CHAIN)
+    # the runtime's registry of built-in models (runtime/CMakeLists.txt): the models
+    # committed in generated/, not the kernels tests build for themselves
+    set_property(GLOBAL APPEND PROPERTY OSSICLE_BUILTIN_MODELS ${name})
+    set_property(GLOBAL PROPERTY OSSICLE_BUILTIN_MODEL_FILE_${name} ${model_name})
+  endif()
 endfunction()
 
 # The benchmark chain's kernels for a given number of links, built once per build tree

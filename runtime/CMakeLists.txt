@@ -1,0 +1,45 @@
+# The runtime library (model registry, parameters, inputs, integrators, frequency
+# response, modes, output and plots) and the `ossicle` program.
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+
+add_library(ossicle_runtime STATIC
+  src/compiled.cpp src/drive.cpp src/dynamics.cpp src/frequency.cpp src/inputs.cpp
+  src/linear.cpp src/modes.cpp src/output.cpp src/parameters.cpp src/plot.cpp
+  src/progress.cpp src/published.cpp src/registry.cpp src/transient.cpp src/user_model.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/model_abi_text.cpp)
+target_include_directories(ossicle_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src
+                                                  ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ossicle_runtime PUBLIC ossicle_generator Eigen3::Eigen Boost::headers
+                                             nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+target_compile_definitions(ossicle_runtime PRIVATE
+  OSSICLE_DATA_DIR="${PROJECT_SOURCE_DIR}/models"
+  OSSICLE_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
+ossicle_warnings(ossicle_runtime)
+
+# The ABI header's text goes into the program, so that user models compile wherever it
+# is installed; re-read whenever the header changes.
+set(abi_header ${CMAKE_CURRENT_SOURCE_DIR}/include/ossicle/model_abi.h)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${abi_header})
+file(READ ${abi_header} OSSICLE_MODEL_ABI_TEXT)
+configure_file(src/model_abi_text.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/model_abi_text.cpp @ONLY)
+
+# The registry of built-in models: every model of generated/CMakeLists.txt.
+get_property(builtin GLOBAL PROPERTY OSSICLE_BUILTIN_MODELS)
+set(OSSICLE_BUILTIN_DECLARATIONS "")
+set(OSSICLE_BUILTIN_ENTRIES "")
+set(builtin_libs "")
+foreach(name ${builtin})
+  get_property(file GLOBAL PROPERTY OSSICLE_BUILTIN_MODEL_FILE_${name})
+  string(APPEND OSSICLE_BUILTIN_DECLARATIONS "extern \"C\" const ossicle_model* ossicle_model_${name}(void);\n")
+  string(APPEND OSSICLE_BUILTIN_ENTRIES "      {\"${name}\", &ossicle_model_${name}, \"${file}\"},\n")
+  list(APPEND builtin_libs ossicle_model_${name})
+endforeach()
+configure_file(src/builtin_models.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_models.cpp @ONLY)
+add_library(ossicle_builtin_models STATIC ${CMAKE_CURRENT_BINARY_DIR}/builtin_models.cpp)
+target_link_libraries(ossicle_builtin_models PUBLIC ossicle_runtime ${builtin_libs})
+
+add_executable(ossicle src/main.cpp src/cmd_info.cpp src/cmd_modes.cpp src/cmd_freq.cpp
+                       src/cmd_sim.cpp src/cli.cpp)
+target_link_libraries(ossicle PRIVATE ossicle_builtin_models CLI11::CLI11)
+ossicle_warnings(ossicle)

@@ -1,0 +1,54 @@
+// What the subcommands of `ossicle` share: the model argument with its parameter
+// overrides, the output directory, and the shape of a run (open the model, resolve the
+// parameters, write the results at the end).
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dynamics.hpp"
+#include "output.hpp"
+#include "parameters.hpp"
+
+namespace ossicle::runtime::cli {
+
+struct ModelArguments {
+  std::string model;
+  std::vector<std::string> assignments;  // name=value
+  std::string parameter_file;
+  bool as_printed = false;
+  std::string cache_dir;
+};
+
+struct OutputArguments {
+  std::string out_dir = "results";
+  bool no_plot = false;
+  bool quiet = false;
+};
+
+void add_model_arguments(CLI::App& app, ModelArguments& a);
+void add_output_arguments(CLI::App& app, OutputArguments& a);
+
+struct OpenedModel {
+  std::unique_ptr<Dynamics> model;
+  ParameterValues parameters;
+};
+OpenedModel open(const ModelArguments& a, bool quiet);
+
+// the command line as typed, for the metadata
+extern std::string command_line;
+
+// prints the written paths unless quiet
+void report_written(const std::vector<std::string>& paths, bool quiet);
+
+// a file stem for a model's results: its name with anything odd replaced
+std::string stem_for(const Dynamics& model, const std::string& analysis);
+
+void register_info_commands(CLI::App& app);
+void register_modes_command(CLI::App& app);
+void register_freq_command(CLI::App& app);
+void register_sim_command(CLI::App& app);
+
+}  // namespace ossicle::runtime::cli

@@ -1,0 +1,178 @@
+// `ossicle freq MODEL`: steady-state frequency response and the field's transfer
+// functions, optionally beside a second model (generated against published).
+#include <cmath>
+#include <cstdio>
+
+#include "cli.hpp"
+#include "drive.hpp"
+#include "frequency.hpp"
+#include "inputs.hpp"
+#include "linear.hpp"
+#include "plot.hpp"
+#include "registry.hpp"
+
+namespace ossicle::runtime::cli {
+namespace {
+
+// The outputs the Bode plot shows: the field's transfer functions when the model has
+// them, else the first few speeds.
+std::vector<int> plotted(const FrequencyResponse& r) {
+  std::vector<int> k;
+  for (const char* name : {"footplate_velocity", "umbo_velocity"})
+    for (size_t i = 0; i < r.outputs.size(); ++i)
+      if (r.outputs[i].name == name) k.push_back(static_cast<int>(i));
+  if (k.empty())
+    for (size_t i = 0; i < r.outputs.size() && k.size() < 4; ++i)
+      if (r.outputs[i].name[0] == 'd') k.push_back(static_cast<int>(i));
+  return k;
+}
+
+struct Curve {
+  std::string title;
+  const FrequencyResponse* r;
+  int output;
+};
+
+std::string bode_data(const std::vector<Curve>& curves) {
+  // one block of columns per curve; frequencies may differ in count only if grids do,
+  // which they do not (both models share the grid)
+  std::string s = "f";
+  for (const auto& c : curves) s += "," + c.title + " |H|," + c.title + " phase";
+  s += "\n";
+  char buffer[64];
+  const auto& f = curves.front().r->f_hz;
+  for (size_t j = 0; j < f.size(); ++j) {
+    std::snprintf(buffer, sizeof buffer, "%.10g", f[j]);
+    s += buffer;
+    for (const auto& c : curves) {
+      const auto h = c.r->H(c.output, static_cast<Eigen::Index>(j));
+      std::snprintf(buffer, sizeof buffer, ",%.10g,%.10g", std::abs(h), std::arg(h) * 180 / 3.14159265358979323846);
+      s += buffer;
+    }
+    s += "\n";
+  }
+  return s;
+}
+
+std::string bode_script(const std::vector<Curve>& curves, const std::string& title, const std::string& unit) {
+  std::string s = "set multiplot layout 2,1 title " + gnuplot_quoted(title) + "\n" +
+                  "set logscale x\nset grid xtics mxtics ytics\nset format x '%g'\nset key left bottom\n"
+                  "set logscale y\nset ylabel " + gnuplot_quoted("magnitude " + unit) + "\nunset xlabel\n" +
+                  "set lmargin 12\nplot ";
+  for (size_t c = 0; c < curves.size(); ++c)
+    s += (c ? ", " : "") + std::string("DATA using 1:") + std::to_string(2 + 2 * c) + " with lines lw 2 dt " + std::to_string(c + 1) + " title columnhead(" +
+         std::to_string(2 + 2 * c) + ")";
+  s += "\nunset logscale y\nset ylabel 'phase [deg]'\nset xlabel 'frequency [Hz]'\nset key left bottom\nplot ";
+  for (size_t c = 0; c < curves.size(); ++c)
+    s += (c ? ", " : "") + std::string("DATA using 1:") + std::to_string(3 + 2 * c) + " with lines lw 2 dt " + std::to_string(c + 1) + " title columnhead(" +
+         std::to_string(3 + 2 * c) + ")";
+  s += "\nunset multiplot\n";
+  return s;
+}
+
+}  // namespace
+
+void register_freq_command(CLI::App& app) {
+  static ModelArguments ma;
+  static OutputArguments oa;
+  static double from = 100, to = 10000, step = 0;
+  static int points = 200;
+  static bool linear_grid = false;
+  static std::vector<std::string> pressures;
+  static std::string method = "auto", other, drive_input;
+  auto* cmd = app.add_subcommand("freq", "steady-state frequency response: (K - w^2 M + i w C) X = B P, per pascal");
+  add_model_arguments(*cmd, ma);
+  add_output_arguments(*cmd, oa);
+  cmd->add_option("--from", from, "lowest frequency [Hz]")->capture_default_str();
+  cmd->add_option("--to", to, "highest frequency [Hz]")->capture_default_str();
+  cmd->add_option("--points", points, "number of frequencies")->capture_default_str();
+  cmd->add_option("--step", step, "frequency step [Hz] (a linear grid; overrides --points)");
+  cmd->add_flag("--linear", linear_grid, "a linear grid (default: logarithmic)");
+  cmd->add_option("--pressure", pressures, "input levels for amplitude columns, e.g. 80dB 120dB 2Pa")->delimiter(',');
+  cmd->add_option("--method", method, "auto, direct (LU per frequency) or modal (checked against direct)")->capture_default_str();
+  cmd->add_option("--compare", other, "a second model on the same grid and in the same plot (e.g. published:model_2)");
+  cmd->add_option("--drive", drive_input, "the model input the pressure drives (default: its pressure input)");
+  cmd->callback([] {
+    auto m = open(ma, oa.quiet);
+    const Dynamics& model = *m.model;
+    const auto f = frequency_grid(from, to, points, !linear_grid, step);
+    std::vector<double> levels;
+    for (const auto& p : pressures) levels.push_back(parse_tone_amplitude_pa(p));
+    const auto silence = make_silence();  // a pressure object only to choose the input
+    const Drive drive = make_drive(model, silence.get(), drive_input);
+    const LinearSystem sys = linear_system(model, m.parameters.values);
+    const FrequencyResponse r = frequency_response(model, sys, drive, response_outputs(model, m.parameters.values), f, method);
+
+    std::unique_ptr<Dynamics> second;
+    ParameterValues second_parameters;
+    FrequencyResponse r2;
+    if (!other.empty()) {
+      ModelArguments mb = ma;
+      mb.model = other;
+      mb.assignments.clear();
+      mb.parameter_file.clear();
+      auto b = open(mb, oa.quiet);
+      second = std::move(b.model);
+      second_parameters = b.parameters;
+      const Drive d2 = make_drive(*second, silence.get(), "");
+      r2 = frequency_response(*second, linear_system(*second, second_parameters.values), d2,
+                              response_outputs(*second, second_parameters.values), f, method);
+    }
+
+    if (!oa.quiet) {
+      std::printf("%s: %zu frequencies %g to %g Hz, %s solves in %.3g ms%s\n", model.info().name.c_str(),
+                  f.size(), f.front(), f.back(), r.method.c_str(), 1e3 * r.wall_seconds,
+                  r.note.empty() ? "" : ("\nnote: " + r.note).c_str());
+      for (int k : plotted(r)) {
+        Eigen::Index j = 0;
+        const double peak = r.H.row(k).cwiseAbs().maxCoeff(&j);
+        std::printf("  %-20s peak %.4g %s at %.4g Hz; at 1 kHz-nearest grid point %.4g\n",
+                    r.outputs[static_cast<size_t>(k)].name.c_str(), peak, r.outputs[static_cast<size_t>(k)].unit.c_str(), f[static_cast<size_t>(j)],
+                    [&] {
+                      size_t best = 0;
+                      for (size_t i = 0; i < f.size(); ++i)
+                        if (std::abs(f[i] - 1000) < std::abs(f[best] - 1000)) best = i;
+                      return std::abs(r.H(k, static_cast<Eigen::Index>(best)));
+                    }());
+      }
+    }
+
+    ResultSet results(oa.out_dir, stem_for(model, "freq"));
+    const Table table = frequency_table(r, levels, pressures);
+    results.add(".csv", table.csv());
+    nlohmann::json meta = metadata(model, m.parameters.values, m.parameters.sources, "frequency response", command_line);
+    meta["input"] = {{"input", model.input_names()[static_cast<size_t>(drive.input)]},
+                     {"per", "Pa of sound pressure at the eardrum"},
+                     {"levels", pressures}};
+    meta["grid"] = {{"from_hz", f.front()}, {"to_hz", f.back()}, {"points", f.size()},
+                    {"spacing", step != 0 ? "linear step" : (linear_grid ? "linear" : "logarithmic")}};
+    meta["method"] = r.method;
+    meta["modal_discrepancy"] = r.modal_discrepancy;
+    meta["linearization"] = {{"exact", sys.exact}, {"note", sys.note}};
+    meta["wall_seconds"] = r.wall_seconds;
+    meta["columns"] = table.describe_columns();
+    if (second) {
+      const Table t2 = frequency_table(r2, levels, pressures);
+      results.add(".compare.csv", t2.csv());
+      meta["compare"] = metadata(*second, second_parameters.values, second_parameters.sources, "frequency response", command_line);
+      meta["compare"]["method"] = r2.method;
+      meta["compare"]["columns"] = t2.describe_columns();
+    }
+    results.add(".json", meta.dump(2) + "\n");
+    if (!oa.no_plot) {
+      const auto ks = plotted(r);
+      for (int k : ks) {
+        const auto& o = r.outputs[static_cast<size_t>(k)];
+        std::vector<Curve> curves = {{model.info().name, &r, k}};
+        if (second)
+          for (size_t i = 0; i < r2.outputs.size(); ++i)
+            if (r2.outputs[i].name == o.name) curves.push_back({second->info().name, &r2, static_cast<int>(i)});
+        render_plot(results, "." + o.name, bode_data(curves),
+                    bode_script(curves, o.description + " per ear-canal pressure", "[" + o.unit + "]"), 900, 700);
+      }
+    }
+    report_written(results.commit(), oa.quiet);
+  });
+}
+
+}  // namespace ossicle::runtime::cli

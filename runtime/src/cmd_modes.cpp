@@ -1,0 +1,124 @@
+// `ossicle modes MODEL`: natural frequencies, damping ratios and mode shapes.
+#include <cmath>
+#include <cstdio>
+
+#include "cli.hpp"
+#include "drive.hpp"
+#include "linear.hpp"
+#include "modes.hpp"
+#include "plot.hpp"
+
+namespace ossicle::runtime::cli {
+namespace {
+
+std::string format_hz(double f) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.4g", f);
+  return buffer;
+}
+
+// "pitch of the fused malleus-incus block (frame A) [y6]" → at most 48 characters,
+// keeping the coordinate's name
+std::string short_label(const std::string& label) {
+  if (label.size() <= 48) return label;
+  const auto bracket = label.rfind(" [");
+  const std::string name = bracket == std::string::npos ? "" : label.substr(bracket);
+  return label.substr(0, 45 - name.size()) + "..." + name;
+}
+
+// Mode shapes as bars over the coordinates, one panel per mode (up to 8).
+std::string shape_plot_data(const Dynamics& model, const ModalAnalysis& a, int count) {
+  std::string s = "coordinate";
+  char buffer[64];
+  for (int k = 0; k < count; ++k) {
+    std::snprintf(buffer, sizeof buffer, ",mode %d: %.4g Hz", k + 1, a.undamped[static_cast<size_t>(k)].f_hz);
+    s += buffer;
+  }
+  s += "\n";
+  for (int i = 0; i < model.n(); ++i) {
+    s += model.coordinate_names()[i];
+    for (int k = 0; k < count; ++k) {
+      std::snprintf(buffer, sizeof buffer, ",%.10g", a.undamped[static_cast<size_t>(k)].display(i));
+      s += buffer;
+    }
+    s += "\n";
+  }
+  return s;
+}
+
+std::string shape_plot_script(const Dynamics& model, const ModalAnalysis& a, int count) {
+  const int cols = count > 4 ? 2 : 1;
+  const int rows = (count + cols - 1) / cols;
+  std::string s = "set multiplot layout " + std::to_string(rows) + "," + std::to_string(cols) +
+                  " title " + gnuplot_quoted("Undamped mode shapes of " + model.info().name +
+                                             " (largest component +1)") + "\n" +
+                  "set style data histograms\nset style fill solid 0.8 border -1\nset boxwidth 0.7\n"
+                  "set yrange [-1.1:1.1]\nset grid ytics\nset xtics rotate by -45 scale 0\nunset key\n";
+  for (int k = 0; k < count; ++k)
+    s += "set title " + gnuplot_quoted("mode " + std::to_string(k + 1) + ": " + format_hz(a.undamped[static_cast<size_t>(k)].f_hz) +
+                            " Hz, " + short_label(a.undamped[static_cast<size_t>(k)].label)) + "\nplot DATA using " +
+         std::to_string(k + 2) + ":xtic(1) linecolor rgb '#3060a0'\n";
+  s += "unset multiplot\n";
+  return s;
+}
+
+}  // namespace
+
+void register_modes_command(CLI::App& app) {
+  static ModelArguments ma;
+  static OutputArguments oa;
+  auto* cmd = app.add_subcommand("modes", "natural frequencies, damping ratios and mode shapes of the linear equations");
+  add_model_arguments(*cmd, ma);
+  add_output_arguments(*cmd, oa);
+  cmd->callback([] {
+    auto m = open(ma, oa.quiet);
+    const Dynamics& model = *m.model;
+    const LinearSystem sys = linear_system(model, m.parameters.values);
+    const ModalAnalysis a = modal_analysis(model, sys);
+    if (!oa.quiet) {
+      std::printf("%s: %d coordinates%s\n", model.info().name.c_str(), model.n(),
+                  sys.note.empty() ? "" : (" — " + sys.note).c_str());
+      if (a.stiffness_asymmetry > 1e-9)
+        std::printf("note: K is not symmetric (relative asymmetry %.2e); its symmetric part is used\n",
+                    a.stiffness_asymmetry);
+      std::printf("\nUndamped modes\n  %4s %12s  %6s  %s\n", "mode", "f [Hz]", "share", "dominant coordinate");
+      for (size_t k = 0; k < a.undamped.size(); ++k) {
+        const auto& u = a.undamped[k];
+        std::printf("  %4zu %12.5g  %5.1f%%  %s\n", k + 1, u.f_hz, 100 * u.energy(u.dominant), u.label.c_str());
+      }
+      std::printf("\nDamped modes\n  %4s %12s %12s %10s  %s\n", "mode", "f_d [Hz]", "f_n [Hz]", "zeta", "dominant coordinate");
+      for (size_t k = 0; k < a.damped.size(); ++k) {
+        const auto& d = a.damped[k];
+        if (d.overdamped)
+          std::printf("  %4zu %12s %12.5g %10s  %s (time constant %.4g %s)\n", k + 1, "overdamped",
+                      d.f_natural_hz, "-", d.label.c_str(), -1.0 / d.lambda.real(), time_unit(model).c_str());
+        else
+          std::printf("  %4zu %12.5g %12.5g %10.4f  %s\n", k + 1, d.f_hz, d.f_natural_hz, d.damping_ratio, d.label.c_str());
+      }
+    }
+    ResultSet results(oa.out_dir, stem_for(model, "modes"));
+    const Table undamped = undamped_mode_table(model, a), damped = damped_mode_table(model, a);
+    results.add(".csv", undamped.csv());
+    results.add(".damped.csv", damped.csv());
+    nlohmann::json meta = metadata(model, m.parameters.values, m.parameters.sources, "modes", command_line);
+    meta["linearization"] = {{"exact", sys.exact}, {"note", sys.note}};
+    meta["stiffness_asymmetry"] = a.stiffness_asymmetry;
+    meta["columns"] = undamped.describe_columns();
+    meta["damped_columns"] = damped.describe_columns();
+    nlohmann::json labels = nlohmann::json::array();
+    for (const auto& u : a.undamped) labels.push_back({{"f_hz", u.f_hz}, {"label", u.label}});
+    meta["undamped_labels"] = labels;
+    nlohmann::json dl = nlohmann::json::array();
+    for (const auto& d : a.damped) dl.push_back({{"f_hz", d.f_hz}, {"zeta", d.damping_ratio}, {"label", d.label}, {"overdamped", d.overdamped}});
+    meta["damped_labels"] = dl;
+    results.add(".json", meta.dump(2) + "\n");
+    if (!oa.no_plot) {
+      const int count = std::min<int>(8, static_cast<int>(a.undamped.size()));
+      render_plot(results, "", shape_plot_data(model, a, count), shape_plot_script(model, a, count), 1000,
+                  std::max(400, 220 * ((count + (count > 4 ? 1 : 0)) / (count > 4 ? 2 : 1))));
+    }
+    report_written(results.commit(), oa.quiet);
+  });
+}
+
+}  // namespace ossicle::runtime::cli

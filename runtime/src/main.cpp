@@ -1,0 +1,31 @@
+// ossicle: runs the thesis's analyses on generated models, on users' own model files
+// and on the published equations — `ossicle --help` lists the subcommands.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+
+#include "cli.hpp"
+#include "version.hpp"
+
+int main(int argc, char** argv) {
+  using namespace ossicle::runtime;
+  for (int i = 0; i < argc; ++i) cli::command_line += (i ? " " : "") + std::string(argv[i]);
+  CLI::App app{"ossicle " OSSICLE_VERSION
+               ": equations of motion of multibody models (the middle ear of T. Wright's thesis "
+               "first), run as transients, frequency responses and modes"};
+  app.set_version_flag("--version", std::string(OSSICLE_VERSION));
+  app.require_subcommand(1);
+  cli::register_info_commands(app);
+  cli::register_modes_command(app);
+  cli::register_freq_command(app);
+  cli::register_sim_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ossicle: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

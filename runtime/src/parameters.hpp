@@ -1,0 +1,24 @@
+// A run's parameter values: the model's defaults, overridden by a parameter file, then
+// by `name=value` on the command line. Unknown names are errors (a typo must never
+// silently leave the default in place), and so is a parameter set that is not physical.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "dynamics.hpp"
+
+namespace ossicle::runtime {
+
+struct ParameterValues {
+  std::vector<double> values;
+  std::vector<std::string> sources;  // "default", the file's path, or "command line"
+};
+
+// The parameter file is TOML: `name = value` lines at the top level or in a
+// [parameters] table, or the model file's own [[parameters]] entries (name, value).
+// Throws std::invalid_argument ("file:line: ...") on an unknown name or a bad value.
+ParameterValues resolve_parameters(const Dynamics& model, const std::string& parameter_file,
+                                   const std::vector<std::string>& assignments);
+
+}  // namespace ossicle::runtime

@@ -1,0 +1,24 @@
+// Plots, rendered by gnuplot (Debian's gnuplot-nox) to PNG (pngcairo) and SVG. A plot is
+// a gnuplot script body that reads the variable DATA (a CSV file in the scratch
+// directory); the script is kept beside the result (<stem>.gp) so a user can restyle it.
+#pragma once
+
+#include <string>
+
+#include "output.hpp"
+
+namespace ossicle::runtime {
+
+// "gnuplot" or $OSSICLE_GNUPLOT; empty when it cannot be run
+std::string gnuplot_program();
+
+// Renders `body` with DATA = a file holding `data`, to <stem><suffix>.png and .svg in the
+// result set (and <stem><suffix>.gp). Returns false, with a warning on stderr, when
+// gnuplot is missing; throws std::runtime_error when gnuplot fails on the script.
+bool render_plot(ResultSet& results, const std::string& suffix, const std::string& data,
+                 const std::string& body, int width = 900, int height = 600);
+
+// gnuplot's quoting for a string literal
+std::string gnuplot_quoted(const std::string& s);
+
+}  // namespace ossicle::runtime

@@ -1,0 +1,263 @@
+#include "published.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <stdexcept>
+#include <toml++/toml.h>
+
+#include "emit.hpp"  // content_hash
+
+namespace ossicle::runtime {
+namespace {
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) {
+  throw std::invalid_argument(path + ": " + what);
+}
+
+std::string line_of(const toml::node& node, const std::string& path) {
+  const auto& s = node.source();
+  return s.begin.line ? path + ":" + std::to_string(s.begin.line) : path;
+}
+
+}  // namespace
+
+bool PublishedDynamics::looks_like_published(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  for (int i = 0; i < 200 && std::getline(in, line); ++i)
+    if (line.rfind("schema = \"ossicle-thesis-equations/", 0) == 0) return true;
+  return false;
+}
+
+PublishedDynamics::PublishedDynamics(const std::string& path, bool as_printed)
+    : as_printed_(as_printed) {
+  toml::table doc;
+  try {
+    doc = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    fail(path + ":" + std::to_string(e.source().begin.line), std::string(e.description()));
+  }
+  const auto schema = doc["schema"].value<std::string>();
+  if (!schema || *schema != "ossicle-thesis-equations/1")
+    fail(path, "schema: expected \"ossicle-thesis-equations/1\", got " +
+                   (schema ? "\"" + *schema + "\"" : std::string("nothing")));
+  const std::string id = doc["model"]["id"].value_or(std::string());
+  if (id.empty()) fail(path, "[model] id is missing");
+  info_.name = "published_" + id;
+  info_.description = doc["model"]["name"].value_or(id) + ", the equations printed in thesis section " +
+                      doc["model"]["thesis_section"].value_or(std::string("4.3")) +
+                      (as_printed ? " (as printed, uncorrected)" : " (with the listed corrections)");
+  info_.units = "mg-mm-ms";
+  info_.kind = "published";
+  info_.source = path;
+  {
+    std::ifstream in(path, std::ios::binary);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    info_.content_hash = ossicle::content_hash(text);
+  }
+
+  // Coordinates: the section-4.3 index q<i> names the rows; the model's own letter is
+  // what the user sees (Table 3.1).
+  std::map<std::string, int> index;
+  const auto* coords = doc["coordinate"].as_array();
+  if (!coords || coords->empty()) fail(path, "no [[coordinate]] entries");
+  for (const auto& node : *coords) {
+    const auto* c = node.as_table();
+    if (!c) fail(path, "[[coordinate]] must be a table");
+    const std::string q = (*c)["q"].value_or(std::string());
+    const std::string letter = (*c)["letter"].value_or(q);
+    const std::string kind = (*c)["kind"].value_or(std::string());
+    if (q.empty()) fail(line_of(node, path), "coordinate without q");
+    if (kind != "translation" && kind != "rotation")
+      fail(line_of(node, path), "coordinate " + q + ": kind must be \"translation\" or \"rotation\"");
+    if (index.count(q)) fail(line_of(node, path), "coordinate " + q + " appears twice");
+    index[q] = n();
+    coordinate_names_.push_back(letter);
+    coordinate_units_.push_back(kind == "translation" ? "mm" : "rad");
+    coordinate_descriptions_.push_back((*c)["what"].value_or(std::string()));
+    if (q == "q1") q1_row_ = index[q];
+  }
+  if (q1_row_ < 0) fail(path, "no coordinate q1: the pressure has nowhere to act");
+  const int N = n();
+  reference_.assign(static_cast<size_t>(N), 0.0);
+  M_.assign(static_cast<size_t>(N * N), 0.0);
+  C_ = K_ = M_;
+
+  auto read_matrix = [&](const char* key, std::vector<double>& A) {
+    const auto* rows = doc[key].as_table();
+    if (!rows) fail(path, std::string("no [") + key + ".q<i>] rows");
+    for (const auto& [row_key, row_node] : *rows) {
+      const std::string row(row_key.str());
+      if (!index.count(row)) fail(line_of(row_node, path), std::string(key) + "." + row + ": no such coordinate");
+      const auto* terms = row_node.as_table() ? (*row_node.as_table())["terms"].as_array() : nullptr;
+      if (!terms) fail(line_of(row_node, path), std::string(key) + "." + row + ": no terms");
+      for (const auto& term_node : *terms) {
+        const auto* term = term_node.as_table();
+        const std::string col = term ? (*term)["col"].value_or(std::string()) : std::string();
+        if (!index.count(col)) fail(line_of(term_node, path), std::string(key) + "." + row + ": unknown column '" + col + "'");
+        auto value = (*term)["value"].value<double>();
+        if (!value) fail(line_of(term_node, path), std::string(key) + "." + row + "." + col + ": no value");
+        double x = *value;
+        if (!as_printed)
+          if (auto corrected = (*term)["corrected"].value<double>()) x = *corrected;
+        A[static_cast<size_t>(index[row] * N + index[col])] += x;
+      }
+    }
+  };
+  read_matrix("M", M_);
+  read_matrix("C", C_);
+  read_matrix("K", K_);
+
+  parameter_names_ = {"Ad"};
+  parameter_units_ = {"mm^2"};
+  parameter_defaults_ = {60.0};
+  if (const auto* joints = doc["joint"].as_table()) {
+    for (const auto& [row_key, node] : *joints) {
+      const std::string row(row_key.str());
+      if (!index.count(row)) fail(line_of(node, path), "joint." + row + ": no such coordinate");
+      const auto* j = node.as_table();
+      auto mo = j ? (*j)["rupture_moment"].value<double>() : std::nullopt;
+      auto kappa = j ? (*j)["stiffness"].value<double>() : std::nullopt;
+      if (!mo || !kappa) fail(line_of(node, path), "joint." + row + ": needs rupture_moment and stiffness");
+      const std::string letter = coordinate_names_[index[row]];
+      joints_.push_back({index[row], n_parameters(), n_parameters() + 1});
+      parameter_names_.push_back("Mo_" + letter);
+      parameter_units_.push_back("mN*mm");
+      parameter_defaults_.push_back(*mo);
+      parameter_names_.push_back("kappa_" + letter);
+      parameter_units_.push_back("mN*mm");
+      parameter_defaults_.push_back(*kappa);
+    }
+  }
+  input_names_ = {"p"};
+  input_units_ = {"kPa"};
+
+  // Probes. The umbo is z4 itself (the translation of A4 along n1). The printed
+  // equations have no points, but the q11 row of M is the stapes' momentum along n1
+  // divided by nothing else: in every model the stapes (with the cochlear load) is the
+  // only inertia z11 moves (section 3.2), so its n1 velocity is m_11,j u_j / m_11,11.
+  auto add = [&](const std::string& name, const std::string& what, std::vector<double> w) {
+    for (bool velocity : {false, true}) {
+      Probe probe;
+      probe.name = name + (velocity ? "_velocity" : "_displacement");
+      probe.unit = velocity ? "mm/ms" : "mm";
+      probe.description = std::string(velocity ? "velocity" : "displacement") + " of the " + what + " along n1";
+      probe.velocity = velocity;
+      probe.weights = w;
+      probes_.push_back(probe);
+    }
+  };
+  if (index.count("q4")) {
+    std::vector<double> w(static_cast<size_t>(N), 0.0);
+    w[static_cast<size_t>(index["q4"])] = 1.0;
+    add("umbo", "umbo (z4)", w);
+  }
+  if (index.count("q11")) {
+    const int s = index["q11"];
+    std::vector<double> w(static_cast<size_t>(N));
+    for (int j = 0; j < N; ++j) w[j] = M_[static_cast<size_t>(s * N + j)] / M_[static_cast<size_t>(s * N + s)];
+    add("footplate", "stapes footplate (from the q11 row of M)", w);
+  }
+  check_parameters(parameter_defaults_);
+  // The corrected tables are symmetric (check_tables.py); as-printed ones need not be,
+  // and the energies below then use their symmetric parts.
+}
+
+void PublishedDynamics::mass_matrix(double, const double*, const double*, double* M) const noexcept {
+  for (size_t i = 0; i < M_.size(); ++i) M[i] = M_[i];
+}
+
+void PublishedDynamics::forcing(double, const double* q, const double* u, const double* p,
+                                const double* in, double* F) const noexcept {
+  const int N = n();
+  for (int i = 0; i < N; ++i) {
+    double s = 0;
+    const double* k = &K_[static_cast<size_t>(i * N)];
+    const double* c = &C_[static_cast<size_t>(i * N)];
+    for (int j = 0; j < N; ++j) s += k[j] * q[j] + c[j] * u[j];
+    F[i] = -s;
+  }
+  // section 4.1.2: the open joint adds −sign(q) M_o − κ q to the generalized force
+  for (const auto& j : joints_) {
+    const double x = q[j.row];
+    F[j.row] -= (x > 0 ? 1.0 : x < 0 ? -1.0 : 0.0) * p[j.rupture_moment_parameter] +
+                p[j.stiffness_parameter] * x;
+  }
+  F[q1_row_] += p[0] * in[0];
+}
+
+void PublishedDynamics::applied_loads(double, const double*, const double*, const double* p,
+                                      const double* in, double* Q) const noexcept {
+  for (int i = 0; i < n(); ++i) Q[i] = 0.0;
+  Q[q1_row_] = p[0] * in[0];
+}
+
+double PublishedDynamics::kinetic_energy(double, const double*, const double* u,
+                                         const double*) const noexcept {
+  const int N = n();
+  double s = 0;
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < N; ++j) s += u[i] * M_[static_cast<size_t>(i * N + j)] * u[j];
+  return 0.5 * s;
+}
+
+double PublishedDynamics::potential_energy(double, const double* q, const double* p) const noexcept {
+  const int N = n();
+  double s = 0;
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < N; ++j) s += q[i] * K_[static_cast<size_t>(i * N + j)] * q[j];
+  double v = 0.5 * s;
+  for (const auto& j : joints_)
+    v += std::abs(q[j.row]) * p[j.rupture_moment_parameter] +
+         0.5 * p[j.stiffness_parameter] * q[j.row] * q[j.row];
+  return v;
+}
+
+double PublishedDynamics::rayleigh_function(double, const double*, const double* u,
+                                            const double*) const noexcept {
+  const int N = n();
+  double s = 0;
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < N; ++j) s += u[i] * C_[static_cast<size_t>(i * N + j)] * u[j];
+  return 0.5 * s;
+}
+
+void PublishedDynamics::linearized(const double*, const double* p, double* M, double* C,
+                                   double* K, double* B) const noexcept {
+  // The joint terms are not part of the linear equations (section 4.3.4 prints them
+  // apart); the linearization is that of the closed joint's neighbourhood without them.
+  const int N = n();
+  for (size_t i = 0; i < M_.size(); ++i) M[i] = M_[i], C[i] = C_[i], K[i] = K_[i];
+  for (int i = 0; i < N; ++i) B[i] = 0.0;
+  B[q1_row_] = p[0];
+}
+
+void PublishedDynamics::residual_jacobian(double, const double* q, const double*, const double* p,
+                                          const double*, const double*, double* Jq,
+                                          double* Ju) const noexcept {
+  for (size_t i = 0; i < K_.size(); ++i) Jq[i] = -K_[i], Ju[i] = -C_[i];
+  // the sign term's derivative is zero away from q = 0 (where it is not defined)
+  const int N = n();
+  for (const auto& j : joints_) Jq[j.row * N + j.row] -= p[j.stiffness_parameter];
+  (void)q;
+}
+
+void PublishedDynamics::check_parameters(const std::vector<double>& p) const {
+  if (static_cast<int>(p.size()) != n_parameters())
+    throw std::invalid_argument("expected " + std::to_string(n_parameters()) + " parameters");
+  if (!(p[0] > 0)) throw std::invalid_argument("Ad: the effective eardrum area must be positive");
+  for (const auto& j : joints_)
+    if (!(p[j.rupture_moment_parameter] >= 0) || !(p[j.stiffness_parameter] >= 0))
+      throw std::invalid_argument("joint parameters must not be negative");
+  const int N = n();
+  Eigen::MatrixXd M(N, N);
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < N; ++j) M(i, j) = 0.5 * (M_[static_cast<size_t>(i * N + j)] + M_[static_cast<size_t>(j * N + i)]);
+  if (Eigen::LLT<Eigen::MatrixXd>(M).info() != Eigen::Success)
+    throw std::invalid_argument(info_.source + ": the printed mass matrix is not positive definite");
+}
+
+}  // namespace ossicle::runtime

@@ -1,0 +1,355 @@
+#include "transient.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <Eigen/LU>
+#include <algorithm>
+#include <boost/numeric/odeint.hpp>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "progress.hpp"
+
+namespace ossicle::runtime {
+namespace odeint = boost::numeric::odeint;
+namespace {
+
+using State = std::vector<double>;
+using UblasState = boost::numeric::ublas::vector<double>;
+using UblasMatrix = boost::numeric::ublas::matrix<double>;
+
+// The first-order system. Every buffer is allocated here, once: the right-hand side
+// itself neither allocates nor throws (a mass matrix that is not positive definite
+// marks the run as failed and returns NaN, which the caller turns into an error).
+class StateSpace {
+ public:
+  StateSpace(const Dynamics& model, const double* p, const Drive& drive, bool bookkeeping)
+      : model_(model), p_(p), drive_(drive), n_(model.n()), bookkeeping_(bookkeeping),
+        M_(n_, n_), Mfull_(n_, n_), F_(n_), a_(n_), Jq_(n_, n_), Ju_(n_, n_), in_(static_cast<size_t>(std::max(1, model.n_inputs()))),
+        Q_(static_cast<size_t>(n_)) {}
+
+  int size() const { return 2 * n_ + (bookkeeping_ ? 2 : 0); }
+  long evaluations() const { return evaluations_; }
+  long jacobians() const { return jacobians_; }
+  bool failed() const { return failed_; }
+
+  template <class In, class Out>
+  void rhs(const In& x, Out& dxdt, double t) noexcept {
+    ++evaluations_;
+    const double* q = &x[0];
+    const double* u = &x[static_cast<size_t>(n_)];
+    accelerations(t, q, u);
+    for (int i = 0; i < n_; ++i) {
+      dxdt[static_cast<size_t>(i)] = u[i];
+      dxdt[static_cast<size_t>(n_ + i)] = F_(i);
+    }
+    if (bookkeeping_) {
+      drive_.inputs(t, in_.data());
+      model_.applied_loads(t, q, u, p_, in_.data(), Q_.data());
+      double power = 0;
+      for (int i = 0; i < n_; ++i) power += Q_[static_cast<size_t>(i)] * u[i];
+      dxdt[static_cast<size_t>(2 * n_)] = power;
+      dxdt[static_cast<size_t>(2 * n_ + 1)] = 2 * model_.rayleigh_function(t, q, u, p_);
+    }
+  }
+  void operator()(const State& x, State& dxdt, double t) noexcept { rhs(x, dxdt, t); }
+
+  // J = ∂f/∂x = [[0, I], [M⁻¹ Jq, M⁻¹ Ju]] with Jq = ∂(F − M a)/∂q at a = M⁻¹F, and
+  // ∂f/∂t by a central difference in t (t enters only through the input).
+  void jacobian(const UblasState& x, UblasMatrix& J, double t, UblasState& dfdt) noexcept {
+    ++jacobians_;
+    const double* q = &x[0];
+    const double* u = &x[static_cast<size_t>(n_)];
+    const int N = n_;
+    for (int i = 0; i < 2 * N; ++i)
+      for (int j = 0; j < 2 * N; ++j) J(i, j) = (i < N && j == i + N) ? 1.0 : 0.0;
+    accelerations(t, q, u);  // F_ holds a = M⁻¹F, M_ its Cholesky factor
+    a_ = F_;
+    if (model_.has_residual_jacobian()) {
+      drive_.inputs(t, in_.data());
+      // row-major kernels into column-major storage: Jq_ holds Jqᵀ
+      model_.residual_jacobian(t, q, u, p_, in_.data(), a_.data(), Jq_.data(), Ju_.data());
+      Jq_.transposeInPlace();
+      Ju_.transposeInPlace();
+    } else {
+      finite_difference_jacobian(t, q, u);
+    }
+    // M_ holds a factor from the calls above: factor M at (t, q) afresh
+    model_.mass_matrix(t, q, p_, M_.data());
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(M_);
+    llt.solveInPlace(Jq_);
+    llt.solveInPlace(Ju_);
+    for (int i = 0; i < N; ++i)
+      for (int j = 0; j < N; ++j) {
+        J(N + i, j) = Jq_(i, j);
+        J(N + i, N + j) = Ju_(i, j);
+      }
+    // ∂f/∂t
+    const double h = 1e-6 * std::max(1.0, std::abs(t));
+    accelerations(t + h, q, u);
+    Eigen::VectorXd& plus = F_;
+    for (int i = 0; i < N; ++i) dfdt[static_cast<size_t>(N + i)] = plus(i);
+    accelerations(t - h, q, u);
+    for (int i = 0; i < N; ++i) {
+      dfdt[static_cast<size_t>(i)] = 0.0;
+      dfdt[static_cast<size_t>(N + i)] = (dfdt[static_cast<size_t>(N + i)] - F_(i)) / (2 * h);
+    }
+  }
+
+ private:
+  // F_ ← M⁻¹ F at (t, q, u); M_ ← its Cholesky factor (in place, no allocation)
+  void accelerations(double t, const double* q, const double* u) noexcept {
+    drive_.inputs(t, in_.data());
+    model_.mass_matrix(t, q, p_, M_.data());  // symmetric: row- or column-major alike
+    model_.forcing(t, q, u, p_, in_.data(), F_.data());
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(M_);
+    if (llt.info() != Eigen::Success) {
+      failed_ = true;
+      F_.setConstant(std::numeric_limits<double>::quiet_NaN());
+      return;
+    }
+    llt.solveInPlace(F_);
+  }
+
+  // for models without a generated Jacobian: central differences of the accelerations,
+  // written as Jq = M ∂a/∂q and Ju = M ∂a/∂u so that the caller's M⁻¹ undoes it
+  void finite_difference_jacobian(double t, const double* q0, const double* u0) noexcept {
+    const int N = n_;
+    double* q = const_cast<double*>(q0);  // restored below; x is the integrator's copy
+    double* u = const_cast<double*>(u0);
+    for (int pass = 0; pass < 2; ++pass) {
+      double* v = pass == 0 ? q : u;
+      Eigen::MatrixXd& J = pass == 0 ? Jq_ : Ju_;
+      for (int j = 0; j < N; ++j) {
+        const double saved = v[j];
+        const double h = 1e-6 * std::max(1.0, std::abs(saved));
+        v[j] = saved + h;
+        accelerations(t, q, u);
+        J.col(j) = F_;
+        v[j] = saved - h;
+        accelerations(t, q, u);
+        J.col(j) -= F_;
+        J.col(j) /= 2 * h;
+        v[j] = saved;
+      }
+    }
+    model_.mass_matrix(t, q, p_, Mfull_.data());
+    Jq_ = Mfull_ * Jq_;  // a product into a temporary: acceptable in this fallback,
+    Ju_ = Mfull_ * Ju_;  // which is not the generated-Jacobian path
+  }
+
+  const Dynamics& model_;
+  const double* p_;
+  const Drive& drive_;
+  int n_;
+  bool bookkeeping_;
+  Eigen::MatrixXd M_, Mfull_;
+  Eigen::VectorXd F_, a_;
+  Eigen::MatrixXd Jq_, Ju_;
+  std::vector<double> in_, Q_;
+  long evaluations_ = 0, jacobians_ = 0;
+  bool failed_ = false;
+};
+
+// The output grid with the input's breakpoints: segments between breakpoints are
+// integrated separately so that no step straddles a jump of the input.
+struct Grid {
+  std::vector<std::vector<double>> segments;  // observation times of each segment
+  std::vector<std::vector<char>> record;      // whether each one is an output sample
+};
+
+Grid make_grid(double duration, double step, const std::vector<double>& breakpoints) {
+  const long count = static_cast<long>(std::floor(duration / step * (1 + 1e-12)));
+  std::vector<double> samples;
+  for (long k = 0; k <= count; ++k) samples.push_back(k * step);
+  if (duration - samples.back() > 1e-9 * step) samples.push_back(duration);
+  std::vector<double> cuts = {0.0};
+  for (double b : breakpoints)
+    if (b > 1e-12 * duration && b < duration * (1 - 1e-12)) cuts.push_back(b);
+  std::sort(cuts.begin(), cuts.end());
+  cuts.erase(std::unique(cuts.begin(), cuts.end()), cuts.end());
+  cuts.push_back(duration);
+  Grid g;
+  size_t s = 0;
+  for (size_t c = 0; c + 1 < cuts.size(); ++c) {
+    std::vector<double> times = {cuts[c]};
+    std::vector<char> rec = {static_cast<char>(c == 0 && s < samples.size() && samples[s] == 0.0)};
+    if (rec[0]) ++s;
+    while (s < samples.size() && samples[s] <= cuts[c + 1]) {
+      if (samples[s] > times.back()) {
+        times.push_back(samples[s]);
+        rec.push_back(1);
+      } else if (!rec.back()) {
+        rec.back() = 1;
+      }
+      ++s;
+    }
+    if (times.back() < cuts[c + 1]) {
+      times.push_back(cuts[c + 1]);
+      rec.push_back(0);
+    }
+    g.segments.push_back(std::move(times));
+    g.record.push_back(std::move(rec));
+  }
+  return g;
+}
+
+}  // namespace
+
+TransientResult simulate(const Dynamics& model, const std::vector<double>& p, const Drive& drive,
+                         const TransientOptions& o) {
+  if (!(o.duration > 0)) throw std::invalid_argument("the duration must be positive");
+  const double step = o.output_step > 0 ? o.output_step : o.duration / 1000;
+  if (o.output_step < 0 || !(step > 0)) throw std::invalid_argument("the output step must be positive");
+  if (o.duration / step > 1e8) throw std::invalid_argument("more than 1e8 output samples: choose a larger output step");
+  if (!(o.abs_tol > 0) || !(o.rel_tol > 0)) throw std::invalid_argument("tolerances must be positive");
+  if (o.method != "dopri5" && o.method != "rosenbrock4")
+    throw std::invalid_argument("unknown method '" + o.method + "'; use dopri5 or rosenbrock4");
+  const int n = model.n();
+  if (!o.q0.empty() && static_cast<int>(o.q0.size()) != n) throw std::invalid_argument("q0 needs " + std::to_string(n) + " values");
+  if (!o.u0.empty() && static_cast<int>(o.u0.size()) != n) throw std::invalid_argument("u0 needs " + std::to_string(n) + " values");
+
+  const bool bookkeeping = o.method == "dopri5";
+  StateSpace sys(model, p.data(), drive, bookkeeping);
+  std::vector<double> x0(static_cast<size_t>(sys.size()), 0.0);
+  for (int i = 0; i < n; ++i) {
+    x0[static_cast<size_t>(i)] = o.q0.empty() ? model.reference_coordinates()[i] : o.q0[i];
+    x0[static_cast<size_t>(n + i)] = o.u0.empty() ? 0.0 : o.u0[i];
+  }
+  std::vector<double> breakpoints;
+  if (drive.pressure)
+    for (double b : drive.pressure->breakpoints()) breakpoints.push_back(b / drive.seconds_per_time_unit);
+  const Grid grid = make_grid(o.duration, step, breakpoints);
+
+  TransientResult r;
+  r.n = n;
+  size_t expected = 0;
+  for (const auto& rec : grid.record) expected += static_cast<size_t>(std::count(rec.begin(), rec.end(), 1));
+  r.t.reserve(expected);
+  r.q.reserve(expected * static_cast<size_t>(n));
+  r.u.reserve(expected * static_cast<size_t>(n));
+  Progress progress("ossicle: integrating " + model.info().name, o.progress);
+  const auto start = std::chrono::steady_clock::now();
+
+  auto record = [&](const auto& x, double t) {
+    r.t.push_back(t);
+    for (int i = 0; i < n; ++i) r.q.push_back(x[static_cast<size_t>(i)]);
+    for (int i = 0; i < n; ++i) r.u.push_back(x[static_cast<size_t>(n + i)]);
+    if (bookkeeping) {
+      r.work_in.push_back(x[static_cast<size_t>(2 * n)]);
+      r.dissipated.push_back(x[static_cast<size_t>(2 * n + 1)]);
+    }
+    progress.update(t / o.duration);
+  };
+  auto check = [&](const auto& x, double t) {
+    for (size_t i = 0; i < x.size(); ++i)
+      if (!std::isfinite(x[i]))
+        throw std::runtime_error("integration failed at t = " + std::to_string(t) + " " + time_unit(model) +
+                                 (sys.failed() ? ": the mass matrix is not positive definite there"
+                                               : ": the state is not finite"));
+  };
+
+  const double dt0 = std::min(step, o.duration) / 16;
+  if (bookkeeping) {
+    State x = x0;
+    for (size_t s = 0; s < grid.segments.size(); ++s) {
+      auto stepper = odeint::make_dense_output(o.abs_tol, o.rel_tol, odeint::runge_kutta_dopri5<State>());
+      size_t k = 0;
+      const auto& rec = grid.record[s];
+      r.steps += static_cast<long>(odeint::integrate_times(
+          stepper, std::ref(sys), x, grid.segments[s].begin(), grid.segments[s].end(), dt0,
+          [&](const State& xs, double t) {
+            check(xs, t);
+            if (rec[k++]) record(xs, t);
+          }));
+    }
+  } else {
+    UblasState x(x0.size());
+    std::copy(x0.begin(), x0.end(), x.begin());
+    auto rhs = [&](const UblasState& xs, UblasState& dxdt, double t) { sys.rhs(xs, dxdt, t); };
+    auto jac = [&](const UblasState& xs, UblasMatrix& J, double t, UblasState& dfdt) {
+      sys.jacobian(xs, J, t, dfdt);
+    };
+    for (size_t s = 0; s < grid.segments.size(); ++s) {
+      auto stepper = odeint::make_dense_output(o.abs_tol, o.rel_tol, odeint::rosenbrock4<double>());
+      size_t k = 0;
+      const auto& rec = grid.record[s];
+      r.steps += static_cast<long>(odeint::integrate_times(
+          stepper, std::make_pair(rhs, jac), x, grid.segments[s].begin(), grid.segments[s].end(), dt0,
+          [&](const UblasState& xs, double t) {
+            check(xs, t);
+            if (rec[k++]) record(xs, t);
+          }));
+    }
+    r.jacobian = model.has_residual_jacobian() ? "generated" : "finite differences";
+  }
+  progress.finish();
+  r.rhs_evaluations = sys.evaluations();
+  r.jacobian_evaluations = sys.jacobians();
+  r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+Table transient_table(const Dynamics& model, const std::vector<double>& p, const Drive& drive,
+                      const TransientResult& r) {
+  const int n = model.n();
+  const std::string tu = time_unit(model);
+  Table table;
+  table.reserve(r.t.size());
+  const int ct = table.add_column({"t", tu, "time"});
+  const int cp = table.add_column({"p_in", "Pa", "sound pressure at the eardrum"});
+  std::vector<int> cq, cu;
+  for (int i = 0; i < n; ++i) {
+    const auto& d = model.coordinate_descriptions();
+    cq.push_back(table.add_column({model.coordinate_names()[i], model.coordinate_units()[i],
+                                   i < static_cast<int>(d.size()) ? d[i] : ""}));
+  }
+  for (int i = 0; i < n; ++i)
+    cu.push_back(table.add_column({"d" + model.coordinate_names()[i],
+                                   model.coordinate_units()[i] + "/" + tu,
+                                   "speed of " + model.coordinate_names()[i]}));
+  std::vector<int> cprobe;
+  for (const auto& probe : model.probes())
+    cprobe.push_back(table.add_column({probe.name, probe.unit, probe.description}));
+  const bool si = model.info().units == "SI";
+  const std::string energy = si ? "J" : "nJ";  // mg mm² / ms² = 1e-9 J
+  const int cT = table.add_column({"T", energy, "kinetic energy"});
+  const int cV = table.add_column({"V", energy, "potential energy"});
+  const int cR = table.add_column({"R", energy + "/" + tu, "Rayleigh dissipation function"});
+  int cW = -1, cD = -1, cB = -1;
+  if (!r.work_in.empty()) {
+    cW = table.add_column({"W_in", energy, "work done by the input since t = 0"});
+    cD = table.add_column({"D", energy, "energy dissipated since t = 0 (integral of 2R)"});
+    cB = table.add_column({"balance", energy, "W_in - D - (T + V - T0 - V0): zero but for integration error"});
+  }
+  std::vector<double> in(static_cast<size_t>(std::max(1, model.n_inputs())));
+  double E0 = 0;
+  for (size_t k = 0; k < r.t.size(); ++k) {
+    const double t = r.t[k];
+    const double* q = &r.q[k * static_cast<size_t>(n)];
+    const double* u = &r.u[k * static_cast<size_t>(n)];
+    table.column(ct).push_back(t);
+    table.column(cp).push_back(drive.pressure ? drive.pressure->at(t * drive.seconds_per_time_unit) : 0.0);
+    for (int i = 0; i < n; ++i) {
+      table.column(cq[i]).push_back(q[i]);
+      table.column(cu[i]).push_back(u[i]);
+    }
+    for (size_t j = 0; j < cprobe.size(); ++j)
+      table.column(cprobe[j]).push_back(model.probe_value(model.probes()[j], t, q, u, p.data()));
+    const double T = model.kinetic_energy(t, q, u, p.data());
+    const double V = model.potential_energy(t, q, p.data());
+    if (k == 0) E0 = T + V;
+    table.column(cT).push_back(T);
+    table.column(cV).push_back(V);
+    table.column(cR).push_back(model.rayleigh_function(t, q, u, p.data()));
+    if (cW >= 0) {
+      table.column(cW).push_back(r.work_in[k]);
+      table.column(cD).push_back(r.dissipated[k]);
+      table.column(cB).push_back(r.work_in[k] - r.dissipated[k] - (T + V - E0));
+    }
+  }
+  return table;
+}
+
+}  // namespace ossicle::runtime

@@ -1,0 +1,49 @@
+// Transient integration of M(t, q) u' = F(t, q, u, in), q' = u (thesis section 4.2.2:
+// Matlab's ODE45 at tolerances of 1e-9). Boost.Odeint's Dormand–Prince 5(4) with dense
+// output is the default, at absolute and relative tolerance 1e-9; Rosenbrock 4 (stiff)
+// uses the generated residual Jacobian where the model provides it.
+//
+// The state carries two bookkeeping integrals beside q and u: the work done by the
+// input, W = ∫ Q_applied · u dt, and the energy dissipated, D = ∫ 2R dt, so that the
+// balance W = D + ΔT + ΔV can be checked on any run.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "drive.hpp"
+#include "dynamics.hpp"
+#include "output.hpp"
+
+namespace ossicle::runtime {
+
+struct TransientOptions {
+  double duration = 0;       // model time units (ms in mg-mm-ms)
+  double output_step = 0;    // model time units; 0: duration / 1000
+  double abs_tol = 1e-9, rel_tol = 1e-9;
+  std::string method = "dopri5";  // "dopri5" or "rosenbrock4"
+  std::vector<double> q0, u0;     // empty: the reference configuration, at rest
+  bool progress = true;
+};
+
+struct TransientResult {
+  int n = 0;
+  std::vector<double> t;            // model time units
+  std::vector<double> q, u;         // sample-major: q[k * n + i]
+  std::vector<double> work_in, dissipated;  // empty for rosenbrock4 (no bookkeeping)
+  long steps = 0, rhs_evaluations = 0, jacobian_evaluations = 0;
+  double wall_seconds = 0;
+  std::string jacobian;  // "generated", "finite differences" or "" (dopri5)
+};
+
+// Throws std::invalid_argument on bad options (negative duration, zero step, ...) and
+// std::runtime_error when the integration fails (a state that is not finite).
+TransientResult simulate(const Dynamics& model, const std::vector<double>& p, const Drive& drive,
+                         const TransientOptions& options);
+
+// The output table: time, pressure, every coordinate and speed, the model's probes
+// (umbo, footplate, ...), energies and the energy balance.
+Table transient_table(const Dynamics& model, const std::vector<double>& p, const Drive& drive,
+                      const TransientResult& result);
+
+}  // namespace ossicle::runtime

@@ -1,0 +1,30 @@
+// A user's own model file, run without touching CMake: generated with the generator
+// library, compiled by the system compiler into a shared library, loaded with dlopen,
+// and cached by content hash, so that a second run with the same file (and the same
+// generator and compiler) loads the cached library without recompiling.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "dynamics.hpp"
+#include "registry.hpp"
+
+namespace ossicle::runtime {
+
+// Throws std::invalid_argument for a bad model file ("file:line: ..."), and
+// std::runtime_error with the compiler's message and the generated file's path when
+// compilation fails.
+std::unique_ptr<Dynamics> load_user_model(const std::string& path, const OpenOptions& options);
+
+// The cache directory used when OpenOptions::cache_dir is empty.
+std::string default_cache_directory();
+
+// The text of runtime/include/ossicle/model_abi.h, embedded at build time so that a
+// model can be compiled wherever the program is installed.
+extern const char* const model_abi_header_text;
+
+// What the last load_user_model did: "compiled" or "cached" (for tests and messages).
+const std::string& last_user_model_action();
+
+}  // namespace ossicle::runtime
