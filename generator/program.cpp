@@ -34,6 +34,42 @@ bool VariableSet::empty() const {
 
 // --- helpers -----------------------------------------------------------------
 
+namespace {
+
+// GiNaC's csgn (the model files' sign()) has no derivative of its own: e.diff(x) leaves
+// D[0](csgn)(x), which no kernel can print. The model files use sign() for the
+// incudo-malleal joint's rupture moment -sign(z_i) M_o (thesis section 4.1.2), which is
+// piecewise constant: its derivative is zero everywhere except at 0, where the moment
+// jumps and the joint's state-set logic (locking and releasing z8 ... z10, section 3.2.4),
+// not a derivative, decides what happens. So the derivative of csgn is taken as 0.
+bool has_sign_derivative(const ex& e) {
+  if (GiNaC::is_a<GiNaC::fderivative>(e) &&
+      GiNaC::ex_to<GiNaC::function>(e).get_serial() == GiNaC::csgn_SERIAL::serial)
+    return true;
+  for (std::size_t i = 0; i < e.nops(); ++i)
+    if (has_sign_derivative(e.op(i))) return true;
+  return false;
+}
+
+struct DropSignDerivatives : GiNaC::map_function {
+  ex operator()(const ex& e) override {
+    if (GiNaC::is_a<GiNaC::fderivative>(e) &&
+        GiNaC::ex_to<GiNaC::function>(e).get_serial() == GiNaC::csgn_SERIAL::serial)
+      return 0;
+    return e.map(*this);
+  }
+};
+
+// e.diff(s), with d sign(x)/dx = 0 (above)
+ex partial(const ex& e, const symbol& s) {
+  const ex d = e.diff(s);
+  if (!has_sign_derivative(d)) return d;
+  DropSignDerivatives drop;
+  return drop(d);
+}
+
+}  // namespace
+
 bool is_trivial(const ex& e) {
   if (GiNaC::is_a<GiNaC::numeric>(e) || GiNaC::is_a<symbol>(e)) return true;
   if (GiNaC::is_a<GiNaC::mul>(e) && e.nops() == 2) {
@@ -162,12 +198,12 @@ ex Program::derivative(const ex& e, Direction& d) {
   ex result = 0;
   for (const auto& [var, seed] : d.seeds_) {
     if (!vars.test(var_index_.at(var))) continue;
-    result += e.diff(GiNaC::ex_to<symbol>(var)) * seed;
+    result += partial(e, GiNaC::ex_to<symbol>(var)) * seed;
   }
   for (const std::size_t r : refs) {
     const ex& dr = d.memo_[r];
     if (dr.is_zero()) continue;
-    result += e.diff(temps_[r].symbol) * dr;
+    result += partial(e, temps_[r].symbol) * dr;
   }
   return define(result);
 }
@@ -183,12 +219,12 @@ ex Program::derivative_of_temporary(std::size_t k, Direction& d) {
   ex result = 0;
   for (const auto& [var, seed] : d.seeds_) {
     if (!vars.test(var_index_.at(var))) continue;
-    result += def.diff(GiNaC::ex_to<symbol>(var)) * seed;
+    result += partial(def, GiNaC::ex_to<symbol>(var)) * seed;
   }
   for (const std::size_t r : trefs) {
     const ex dr = d.memo_[r];
     if (dr.is_zero()) continue;
-    result += def.diff(temps_[r].symbol) * dr;
+    result += partial(def, temps_[r].symbol) * dr;
   }
   return define(result);
 }

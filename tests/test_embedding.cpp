@@ -175,9 +175,47 @@ TEST(Embedding, Model3WithRollAndJointLockedAndBetaZeroIsModel1) {
                          {{"beta", 0.0}},
                          {"x1", "x2", "x3", "x4", "x5", "x6", "x7"},
                          true,
-                         {"gx", "gy", "IAyy", "IAzz", "IAyz", "ca_ant", "ca_post", "kt_ant",
-                          "kt_post", "kc", "cc", "kj", "cj"},
+                         {"gx", "gy", "gz", "h2", "h3", "IAyy", "IAzz", "IAyz", "ca_ant", "ca_post", "kt_ant",
+                          "kt_post", "ct_ant", "ct_post", "kc", "cc", "kj", "cj"},
                          {}});
+}
+
+// Section 3.2.3: z5 ... z10 = 0 and beta = 0. Table 3.1: w5 is inertial (the stapes's
+// displacement along n1) where z11 is relative to the incus; with nothing rotating B4
+// moves by z4 along n1 and c1 stays n1, so w5 = z4 + z11 exactly: the parent's
+// coordinates are T w with z11 = w5 - w4. A constant T maps M to T^T M T, C and K alike,
+// the forcing to T^T F, and leaves V, R and T unchanged (the same motion).
+TEST(Embedding, Model3WithEveryRotationLockedAndBetaZeroIsThe2DModel) {
+  const std::vector<double> T{1, 0, 0, 0, 0,   // z1 = w1
+                              0, 1, 0, 0, 0,   // z2 = w2
+                              0, 0, 1, 0, 0,   // z3 = w3
+                              0, 0, 0, 1, 0,   // z4 = w4
+                              0, 0, 0, -1, 1}; // z11 = w5 - w4
+  expect_same_equations({"model_2d.toml",
+                         {"z5", "z6", "z7", "z8", "z9", "z10"},
+                         {{"beta", 0.0}},
+                         {"w1", "w2", "w3", "w4", "w5"},
+                         true,
+                         {"gx", "gy", "gz", "h2", "h3", "mA", "IAyy", "IAzz", "IAyz", "mD", "kc",
+                          "cc", "kj", "cj"},
+                         T});
+}
+
+TEST(Embedding, The2DModelNeedsItsChangeOfCoordinates) {
+  // the check can fail: without T (w5 read as the relative z11) M and K differ
+  const ModelDef parent_def = read_model_file(model_path("model_3.toml"));
+  const ModelDef child_def = read_model_file(model_path("model_2d.toml"));
+  Restriction r;
+  for (const char* z : {"z5", "z6", "z7", "z8", "z9", "z10"}) r.locks.push_back({z, false, 0.0});
+  r.substitutions.emplace_back("beta", 0.0);
+  for (const ParameterDef& c : child_def.parameters)
+    for (const ParameterDef& p : parent_def.parameters)
+      if (p.name == c.name && p.value != c.value) r.substitutions.emplace_back(c.name, c.value);
+  const System parent_sys(parent_def, r), child_sys(child_def);
+  Derivation parent(parent_sys), child(child_sys);
+  const Linearization lp = linearize(parent), lc = linearize(child);
+  EXPECT_GT(relative_difference(numbers(parent, lp.M), numbers(child, lc.M)), 0.1);
+  EXPECT_GT(relative_difference(numbers(parent, lp.K), numbers(child, lc.K)), 0.1);
 }
 
 TEST(Embedding, Model1IsNotModel2WithRollLocked) {

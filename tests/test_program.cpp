@@ -305,5 +305,39 @@ TEST(Program, DependenciesCoverEveryVariableTheFullExpressionHas) {
   }
 }
 
+// The model files' sign() is GiNaC's csgn, which GiNaC differentiates into D[0](csgn)(x):
+// not printable in a kernel. The Program takes its derivative as 0 (program.cpp: the
+// incudo-malleal rupture moment -sign(z) M_o of thesis section 4.1.2 is piecewise
+// constant; at 0 the joint's state-set logic decides, not a derivative).
+TEST(Program, TheDerivativeOfSignIsZero) {
+  const symbol x("x"), y("y"), u("u"), mo("Mo");
+  const ex moment = -mo * GiNaC::csgn(x) * y * y + x * y;
+  // what GiNaC alone gives: the derivative is left unevaluated (the check can fail)
+  {
+    std::ostringstream text;
+    text << moment.diff(x);
+    EXPECT_NE(text.str().find("D[0](csgn)"), std::string::npos) << text.str();
+  }
+  Program p;
+  p.add_variable(x), p.add_variable(y), p.add_variable(u);
+  const ex e = p.define(GiNaC::sin(p.define(moment)) + p.define(GiNaC::csgn(x - y) * x));
+  auto written_out = [&](const ex& d) { return p.expand_temporaries(d); };
+  const ex dx = written_out(p.diff(e, x)), dy = written_out(p.diff(e, y));
+  EXPECT_TRUE(is_zero_symbolically(dx - (GiNaC::cos(moment) * y + GiNaC::csgn(x - y)))) << dx;
+  EXPECT_TRUE(is_zero_symbolically(dy - GiNaC::cos(moment) * (-2 * mo * GiNaC::csgn(x) * y + x)))
+      << dy;
+  // along a direction too (d/dt with x' = u), and nothing of D[0](csgn) is left anywhere
+  ExMap seeds;
+  seeds.emplace(x, u);
+  Program::Direction along(p, seeds);
+  const ex dt = written_out(p.derivative(e, along));
+  EXPECT_TRUE(is_zero_symbolically(dt - u * (GiNaC::cos(moment) * y + GiNaC::csgn(x - y)))) << dt;
+  for (const ex& d : {dx, dy, dt}) {
+    std::ostringstream text;
+    text << d;
+    EXPECT_EQ(text.str().find("D["), std::string::npos) << text.str();
+  }
+}
+
 }  // namespace
 }  // namespace ossicle
