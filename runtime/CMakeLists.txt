@@ -6,15 +6,13 @@ find_package(CLI11 CONFIG REQUIRED)
 add_library(ossicle_runtime STATIC
   src/compiled.cpp src/drive.cpp src/dynamics.cpp src/frequency.cpp src/inputs.cpp
   src/linear.cpp src/modes.cpp src/output.cpp src/parameters.cpp src/plot.cpp
-  src/progress.cpp src/published.cpp src/registry.cpp src/transient.cpp src/user_model.cpp
+  src/progress.cpp src/published.cpp src/transient.cpp src/user_model.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/model_abi_text.cpp)
 target_include_directories(ossicle_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src
                                                   ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ossicle_runtime PUBLIC ossicle_generator Eigen3::Eigen Boost::headers
                                              nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
-target_compile_definitions(ossicle_runtime PRIVATE
-  OSSICLE_DATA_DIR="${PROJECT_SOURCE_DIR}/models"
-  OSSICLE_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
+target_compile_definitions(ossicle_runtime PRIVATE OSSICLE_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
 ossicle_warnings(ossicle_runtime)
 
 # The ABI header's text goes into the program, so that user models compile wherever it
@@ -36,7 +34,10 @@ foreach(name ${builtin})
   list(APPEND builtin_libs ossicle_model_${name})
 endforeach()
 configure_file(src/builtin_models.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_models.cpp @ONLY)
-add_library(ossicle_builtin_models STATIC ${CMAKE_CURRENT_BINARY_DIR}/builtin_models.cpp)
+# The registry and the built-in table together (the table is what the registry reads).
+add_library(ossicle_builtin_models STATIC src/registry.cpp ${CMAKE_CURRENT_BINARY_DIR}/builtin_models.cpp)
+ossicle_warnings(ossicle_builtin_models)
+target_compile_definitions(ossicle_builtin_models PRIVATE OSSICLE_DATA_DIR="${PROJECT_SOURCE_DIR}/models")
 target_link_libraries(ossicle_builtin_models PUBLIC ossicle_runtime ${builtin_libs})
 
 add_executable(ossicle src/main.cpp src/cmd_info.cpp src/cmd_modes.cpp src/cmd_freq.cpp

@@ -41,6 +41,7 @@ ossicle_test(test_conservation ossicle_model_triple_pendulum ossicle_model_chain
 ossicle_test(test_constraints)
 ossicle_test(test_units)
 ossicle_test(test_embedding)
+ossicle_test(test_published_residuals)
 # test_bad_input and test_drift run the ossicle-generate program itself (OSSICLE_GENERATE)
 add_dependencies(test_bad_input ossicle-generate)
 add_dependencies(test_drift ossicle-generate)
@@ -60,3 +61,26 @@ if(Python3_FOUND)
 else()
   message(STATUS "Python 3.11 not found: the thesis-table check is not run")
 endif()
+
+# ossicle-fit: the library directly, and the program (OSSICLE_FIT) for --write and errors
+ossicle_test(test_fit ossicle_fit)
+target_compile_definitions(test_fit PRIVATE OSSICLE_FIT="$<TARGET_FILE:ossicle-fit>")
+add_dependencies(test_fit ossicle-fit)
+
+# The runtime (runtime/): closed forms on the two-mass chain, model 2 and the published
+# equations, and the `ossicle` program end to end (OSSICLE_PROGRAM).
+add_generated_model(two_mass_chain MODEL ${PROJECT_SOURCE_DIR}/tests/models/two_mass_chain.toml
+                    OUTPUT_DIR ${PROJECT_BINARY_DIR}/test_kernels)
+function(ossicle_runtime_test name)
+  add_executable(${name} runtime/${name}.cpp)
+  target_link_libraries(${name} PRIVATE ossicle_builtin_models ossicle_model_two_mass_chain GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE OSSICLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             OSSICLE_PROGRAM="$<TARGET_FILE:ossicle>")
+  ossicle_warnings(${name})
+  add_dependencies(${name} ossicle)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+ossicle_runtime_test(test_modes_frequency)
+ossicle_runtime_test(test_transient)
+ossicle_runtime_test(test_runtime_inputs)
+ossicle_runtime_test(test_ossicle_program)

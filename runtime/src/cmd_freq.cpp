@@ -86,13 +86,16 @@ void register_freq_command(CLI::App& app) {
   cmd->add_option("--from", from, "lowest frequency [Hz]")->capture_default_str();
   cmd->add_option("--to", to, "highest frequency [Hz]")->capture_default_str();
   cmd->add_option("--points", points, "number of frequencies")->capture_default_str();
-  cmd->add_option("--step", step, "frequency step [Hz] (a linear grid; overrides --points)");
+  static CLI::Option* step_given = nullptr;
+  step_given = cmd->add_option("--step", step, "frequency step [Hz] (a linear grid; overrides --points)");
   cmd->add_flag("--linear", linear_grid, "a linear grid (default: logarithmic)");
   cmd->add_option("--pressure", pressures, "input levels for amplitude columns, e.g. 80dB 120dB 2Pa")->delimiter(',');
   cmd->add_option("--method", method, "auto, direct (LU per frequency) or modal (checked against direct)")->capture_default_str();
   cmd->add_option("--compare", other, "a second model on the same grid and in the same plot (e.g. published:model_2)");
   cmd->add_option("--drive", drive_input, "the model input the pressure drives (default: its pressure input)");
   cmd->callback([] {
+    if (step_given->count() && !(step > 0))
+      throw std::invalid_argument("--step must be a positive frequency step, got " + std::to_string(step));
     auto m = open(ma, oa.quiet);
     const Dynamics& model = *m.model;
     const auto f = frequency_grid(from, to, points, !linear_grid, step);

@@ -10,147 +10,11 @@
 #include <stdexcept>
 
 #include "progress.hpp"
+#include "state_space.hpp"
 
 namespace ossicle::runtime {
 namespace odeint = boost::numeric::odeint;
 namespace {
-
-using State = std::vector<double>;
-using UblasState = boost::numeric::ublas::vector<double>;
-using UblasMatrix = boost::numeric::ublas::matrix<double>;
-
-// The first-order system. Every buffer is allocated here, once: the right-hand side
-// itself neither allocates nor throws (a mass matrix that is not positive definite
-// marks the run as failed and returns NaN, which the caller turns into an error).
-class StateSpace {
- public:
-  StateSpace(const Dynamics& model, const double* p, const Drive& drive, bool bookkeeping)
-      : model_(model), p_(p), drive_(drive), n_(model.n()), bookkeeping_(bookkeeping),
-        M_(n_, n_), Mfull_(n_, n_), F_(n_), a_(n_), Jq_(n_, n_), Ju_(n_, n_), in_(static_cast<size_t>(std::max(1, model.n_inputs()))),
-        Q_(static_cast<size_t>(n_)) {}
-
-  int size() const { return 2 * n_ + (bookkeeping_ ? 2 : 0); }
-  long evaluations() const { return evaluations_; }
-  long jacobians() const { return jacobians_; }
-  bool failed() const { return failed_; }
-
-  template <class In, class Out>
-  void rhs(const In& x, Out& dxdt, double t) noexcept {
-    ++evaluations_;
-    const double* q = &x[0];
-    const double* u = &x[static_cast<size_t>(n_)];
-    accelerations(t, q, u);
-    for (int i = 0; i < n_; ++i) {
-      dxdt[static_cast<size_t>(i)] = u[i];
-      dxdt[static_cast<size_t>(n_ + i)] = F_(i);
-    }
-    if (bookkeeping_) {
-      drive_.inputs(t, in_.data());
-      model_.applied_loads(t, q, u, p_, in_.data(), Q_.data());
-      double power = 0;
-      for (int i = 0; i < n_; ++i) power += Q_[static_cast<size_t>(i)] * u[i];
-      dxdt[static_cast<size_t>(2 * n_)] = power;
-      dxdt[static_cast<size_t>(2 * n_ + 1)] = 2 * model_.rayleigh_function(t, q, u, p_);
-    }
-  }
-  void operator()(const State& x, State& dxdt, double t) noexcept { rhs(x, dxdt, t); }
-
-  // J = ∂f/∂x = [[0, I], [M⁻¹ Jq, M⁻¹ Ju]] with Jq = ∂(F − M a)/∂q at a = M⁻¹F, and
-  // ∂f/∂t by a central difference in t (t enters only through the input).
-  void jacobian(const UblasState& x, UblasMatrix& J, double t, UblasState& dfdt) noexcept {
-    ++jacobians_;
-    const double* q = &x[0];
-    const double* u = &x[static_cast<size_t>(n_)];
-    const int N = n_;
-    for (int i = 0; i < 2 * N; ++i)
-      for (int j = 0; j < 2 * N; ++j) J(i, j) = (i < N && j == i + N) ? 1.0 : 0.0;
-    accelerations(t, q, u);  // F_ holds a = M⁻¹F, M_ its Cholesky factor
-    a_ = F_;
-    if (model_.has_residual_jacobian()) {
-      drive_.inputs(t, in_.data());
-      // row-major kernels into column-major storage: Jq_ holds Jqᵀ
-      model_.residual_jacobian(t, q, u, p_, in_.data(), a_.data(), Jq_.data(), Ju_.data());
-      Jq_.transposeInPlace();
-      Ju_.transposeInPlace();
-    } else {
-      finite_difference_jacobian(t, q, u);
-    }
-    // M_ holds a factor from the calls above: factor M at (t, q) afresh
-    model_.mass_matrix(t, q, p_, M_.data());
-    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(M_);
-    llt.solveInPlace(Jq_);
-    llt.solveInPlace(Ju_);
-    for (int i = 0; i < N; ++i)
-      for (int j = 0; j < N; ++j) {
-        J(N + i, j) = Jq_(i, j);
-        J(N + i, N + j) = Ju_(i, j);
-      }
-    // ∂f/∂t
-    const double h = 1e-6 * std::max(1.0, std::abs(t));
-    accelerations(t + h, q, u);
-    Eigen::VectorXd& plus = F_;
-    for (int i = 0; i < N; ++i) dfdt[static_cast<size_t>(N + i)] = plus(i);
-    accelerations(t - h, q, u);
-    for (int i = 0; i < N; ++i) {
-      dfdt[static_cast<size_t>(i)] = 0.0;
-      dfdt[static_cast<size_t>(N + i)] = (dfdt[static_cast<size_t>(N + i)] - F_(i)) / (2 * h);
-    }
-  }
-
- private:
-  // F_ ← M⁻¹ F at (t, q, u); M_ ← its Cholesky factor (in place, no allocation)
-  void accelerations(double t, const double* q, const double* u) noexcept {
-    drive_.inputs(t, in_.data());
-    model_.mass_matrix(t, q, p_, M_.data());  // symmetric: row- or column-major alike
-    model_.forcing(t, q, u, p_, in_.data(), F_.data());
-    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(M_);
-    if (llt.info() != Eigen::Success) {
-      failed_ = true;
-      F_.setConstant(std::numeric_limits<double>::quiet_NaN());
-      return;
-    }
-    llt.solveInPlace(F_);
-  }
-
-  // for models without a generated Jacobian: central differences of the accelerations,
-  // written as Jq = M ∂a/∂q and Ju = M ∂a/∂u so that the caller's M⁻¹ undoes it
-  void finite_difference_jacobian(double t, const double* q0, const double* u0) noexcept {
-    const int N = n_;
-    double* q = const_cast<double*>(q0);  // restored below; x is the integrator's copy
-    double* u = const_cast<double*>(u0);
-    for (int pass = 0; pass < 2; ++pass) {
-      double* v = pass == 0 ? q : u;
-      Eigen::MatrixXd& J = pass == 0 ? Jq_ : Ju_;
-      for (int j = 0; j < N; ++j) {
-        const double saved = v[j];
-        const double h = 1e-6 * std::max(1.0, std::abs(saved));
-        v[j] = saved + h;
-        accelerations(t, q, u);
-        J.col(j) = F_;
-        v[j] = saved - h;
-        accelerations(t, q, u);
-        J.col(j) -= F_;
-        J.col(j) /= 2 * h;
-        v[j] = saved;
-      }
-    }
-    model_.mass_matrix(t, q, p_, Mfull_.data());
-    Jq_ = Mfull_ * Jq_;  // a product into a temporary: acceptable in this fallback,
-    Ju_ = Mfull_ * Ju_;  // which is not the generated-Jacobian path
-  }
-
-  const Dynamics& model_;
-  const double* p_;
-  const Drive& drive_;
-  int n_;
-  bool bookkeeping_;
-  Eigen::MatrixXd M_, Mfull_;
-  Eigen::VectorXd F_, a_;
-  Eigen::MatrixXd Jq_, Ju_;
-  std::vector<double> in_, Q_;
-  long evaluations_ = 0, jacobians_ = 0;
-  bool failed_ = false;
-};
 
 // The output grid with the input's breakpoints: segments between breakpoints are
 // integrated separately so that no step straddles a jump of the input.
@@ -211,7 +75,7 @@ TransientResult simulate(const Dynamics& model, const std::vector<double>& p, co
   if (!o.u0.empty() && static_cast<int>(o.u0.size()) != n) throw std::invalid_argument("u0 needs " + std::to_string(n) + " values");
 
   const bool bookkeeping = o.method == "dopri5";
-  StateSpace sys(model, p.data(), drive, bookkeeping);
+  StateSpace sys(model, p.data(), drive, bookkeeping, !bookkeeping);
   std::vector<double> x0(static_cast<size_t>(sys.size()), 0.0);
   for (int i = 0; i < n; ++i) {
     x0[static_cast<size_t>(i)] = o.q0.empty() ? model.reference_coordinates()[i] : o.q0[i];
@@ -267,11 +131,13 @@ TransientResult simulate(const Dynamics& model, const std::vector<double>& p, co
   } else {
     UblasState x(x0.size());
     std::copy(x0.begin(), x0.end(), x.begin());
+    x[x.size() - 1] = 0.0;  // the time state
     auto rhs = [&](const UblasState& xs, UblasState& dxdt, double t) { sys.rhs(xs, dxdt, t); };
     auto jac = [&](const UblasState& xs, UblasMatrix& J, double t, UblasState& dfdt) {
       sys.jacobian(xs, J, t, dfdt);
     };
     for (size_t s = 0; s < grid.segments.size(); ++s) {
+      // t is carried as a state (StateSpace's time_state): see StateSpace::jacobian
       auto stepper = odeint::make_dense_output(o.abs_tol, o.rel_tol, odeint::rosenbrock4<double>());
       size_t k = 0;
       const auto& rec = grid.record[s];

@@ -76,12 +76,14 @@ std::unique_ptr<Dynamics> load_user_model(const std::string& path, const OpenOpt
   if (!fs::exists(library)) {
     // Generate: the same steps as ossicle-generate, Kane = Lagrange check included.
     ModelDef def;
+    std::unique_ptr<System> system;
     try {
       def = read_model_file(path);
+      system = std::make_unique<System>(def);
     } catch (const ModelError& e) {
       throw std::invalid_argument(e.what());
     }
-    const System sys(def);
+    const System& sys = *system;
     Derivation d(sys);
     const CrossCheck check = cross_check(d, 20, 20261214u, true);
     if (!check.passed(1e-10))
