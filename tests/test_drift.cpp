@@ -116,11 +116,17 @@ TEST(Drift, CommittedKernelsAreReproducible) {
   }
 }
 
-// The same input, run after run, gives the same bytes. Three runs each, because a run
-// that depends on memory addresses (hash seeds, pointer order) usually differs, but not
-// always, from the one before.
+// The same input, run after run, gives the same bytes. Three runs each, as separate
+// processes, because a run that depends on memory addresses (hash seeds, pointer order)
+// usually differs, but not always, from the one before. The middle-ear models are the
+// ones that showed it: GiNaC orders terms by hashes seeded with type_info addresses, and
+// the sign it gives a sum inside a product follows that order, so under ASLR each run
+// printed e.g. -(-x28*x428 + p[17]*x27)*p[27] or (-p[17]*x27 + x28*x428)*p[27] (fixed by
+// the printer's own canonical form, KernelPrinter in generator/emit.cpp). The pendulum and
+// the chain happened to be stable all along.
 TEST(Drift, GeneratorIsDeterministic) {
-  for (const std::string input : {"models/triple_pendulum.toml", "--chain 3"}) {
+  for (const std::string input : {"models/triple_pendulum.toml", "--chain 3",
+                                  "models/middle_ear/model_2.toml"}) {
     TempDir tmp;
     std::vector<fs::path> outs;
     for (int run = 0; run < 3; ++run) {
