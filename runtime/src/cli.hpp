@@ -50,5 +50,6 @@ void register_info_commands(CLI::App& app);
 void register_modes_command(CLI::App& app);
 void register_freq_command(CLI::App& app);
 void register_sim_command(CLI::App& app);
+void register_linearity_command(CLI::App& app);
 
 }  // namespace ossicle::runtime::cli

@@ -67,14 +67,29 @@ std::string shape_plot_script(const Dynamics& model, const ModalAnalysis& a, int
 void register_modes_command(CLI::App& app) {
   static ModelArguments ma;
   static OutputArguments oa;
+  static std::string other;
   auto* cmd = app.add_subcommand("modes", "natural frequencies, damping ratios and mode shapes of the linear equations");
   add_model_arguments(*cmd, ma);
   add_output_arguments(*cmd, oa);
+  cmd->add_option("--compare", other, "a second model whose modes are listed beside (e.g. published:model_2)");
   cmd->callback([] {
     auto m = open(ma, oa.quiet);
     const Dynamics& model = *m.model;
     const LinearSystem sys = linear_system(model, m.parameters.values);
     const ModalAnalysis a = modal_analysis(model, sys);
+    std::unique_ptr<Dynamics> second;
+    ModalAnalysis b;
+    ParameterValues second_parameters;
+    if (!other.empty()) {
+      ModelArguments mb = ma;
+      mb.model = other;
+      mb.assignments.clear();
+      mb.parameter_file.clear();
+      auto o = open(mb, oa.quiet);
+      second = std::move(o.model);
+      second_parameters = o.parameters;
+      b = modal_analysis(*second, linear_system(*second, second_parameters.values));
+    }
     if (!oa.quiet) {
       std::printf("%s: %d coordinates%s\n", model.info().name.c_str(), model.n(),
                   sys.note.empty() ? "" : (" — " + sys.note).c_str());
@@ -96,6 +111,18 @@ void register_modes_command(CLI::App& app) {
           std::printf("  %4zu %12.5g %12.5g %10.4f  %s\n", k + 1, d.f_hz, d.f_natural_hz, d.damping_ratio, d.label.c_str());
       }
     }
+    if (second && !oa.quiet) {
+      std::printf("\nBeside %s (%s)\n  %4s %12s %12s %10s  %s\n", second->info().name.c_str(),
+                  second->info().kind.c_str(), "mode", "f [Hz]", "f [Hz]", "rel. diff", "dominant coordinates");
+      for (size_t k = 0; k < std::max(a.undamped.size(), b.undamped.size()); ++k) {
+        const double fa = k < a.undamped.size() ? a.undamped[k].f_hz : NAN;
+        const double fb = k < b.undamped.size() ? b.undamped[k].f_hz : NAN;
+        const std::string la = k < a.undamped.size() ? a.undamped[k].label : "-";
+        const std::string lb = k < b.undamped.size() ? b.undamped[k].label : "-";
+        std::printf("  %4zu %12.5g %12.5g %10.2e  %s | %s\n", k + 1, fa, fb, std::abs(fa - fb) / fb,
+                    short_label(la).c_str(), short_label(lb).c_str());
+      }
+    }
     ResultSet results(oa.out_dir, stem_for(model, "modes"));
     const Table undamped = undamped_mode_table(model, a), damped = damped_mode_table(model, a);
     results.add(".csv", undamped.csv());
@@ -111,6 +138,12 @@ void register_modes_command(CLI::App& app) {
     nlohmann::json dl = nlohmann::json::array();
     for (const auto& d : a.damped) dl.push_back({{"f_hz", d.f_hz}, {"zeta", d.damping_ratio}, {"label", d.label}, {"overdamped", d.overdamped}});
     meta["damped_labels"] = dl;
+    if (second) {
+      const Table tb = undamped_mode_table(*second, b);
+      results.add(".compare.csv", tb.csv());
+      meta["compare"] = metadata(*second, second_parameters.values, second_parameters.sources, "modes", command_line);
+      meta["compare"]["columns"] = tb.describe_columns();
+    }
     results.add(".json", meta.dump(2) + "\n");
     if (!oa.no_plot) {
       const int count = std::min<int>(8, static_cast<int>(a.undamped.size()));

@@ -24,6 +24,10 @@ class CompiledDynamics final : public Dynamics {
                double* F) const noexcept override {
     m_->forcing(t, q, u, p, in, F);
   }
+  void velocity_terms(double t, const double* q, const double* u, const double* p,
+                      double* out) const noexcept override {
+    m_->velocity_terms(t, q, u, p, out);
+  }
   void applied_loads(double t, const double* q, const double* u, const double* p,
                      const double* in, double* Q) const noexcept override {
     m_->applied_loads(t, q, u, p, in, Q);

@@ -67,6 +67,13 @@ class Dynamics {
   virtual void mass_matrix(double t, const double* q, const double* p, double* M) const noexcept = 0;
   virtual void forcing(double t, const double* q, const double* u, const double* p,
                        const double* in, double* F) const noexcept = 0;
+  // Σ_lm [i,lm] u_l u_m (thesis eq. 3.1), the part of −F quadratic in the speeds;
+  // zero for the published (linear) equations
+  virtual void velocity_terms(double t, const double* q, const double* u, const double* p,
+                              double* out) const noexcept {
+    (void)t, (void)q, (void)u, (void)p;
+    for (int i = 0; i < n(); ++i) out[i] = 0.0;
+  }
   // generalized forces of the applied loads alone (the input's share of F)
   virtual void applied_loads(double t, const double* q, const double* u, const double* p,
                              const double* in, double* Q) const noexcept = 0;

@@ -165,3 +165,53 @@ TEST(Frequency, GeneratedModel2FootplateMatchesPublishedEquations) {
 }
 
 }  // namespace
+
+// The thesis's linearity claim, measured (runtime/src/linearity.hpp).
+#include "linearity.hpp"
+
+namespace {
+
+TEST(Linearity, NeglectedTermsGrowInProportionToTheAmplitude) {
+  auto model = open_model("middle_ear_model_2");
+  const auto p = model->parameter_defaults();
+  const Drive drive = make_drive(*model, make_silence().get());
+  const std::vector<double> f = {200, 1000, 5000};
+  const auto low = measure_linearity(*model, p, drive, f, 2.0), high = measure_linearity(*model, p, drive, f, 20.0);
+  for (size_t k = 0; k < f.size(); ++k) {
+    // the neglected terms are quadratic in the motion to leading order: ten times the
+    // amplitude, ten times the ratio (cubic terms add about 1 % at 20 Pa, 200 Hz)
+    EXPECT_NEAR(high.points[k].christoffel_ratio / low.points[k].christoffel_ratio, 10.0, 0.2) << f[k];
+    EXPECT_NEAR(high.points[k].nonlinear_ratio / low.points[k].nonlinear_ratio, 10.0, 0.2) << f[k];
+    EXPECT_GT(low.points[k].christoffel_ratio, 0.0);
+  }
+}
+
+TEST(Linearity, ThePublishedEquationsHaveNoNeglectedTerms) {
+  auto model = open_model("published:model_2");
+  const Drive drive = make_drive(*model, make_silence().get());
+  const auto r = measure_linearity(*model, model->parameter_defaults(), drive, {100, 1000, 10000}, 28.3);
+  EXPECT_EQ(r.worst_christoffel, 0.0);
+  EXPECT_LT(r.worst_nonlinear, 1e-12);  // rounding only
+}
+
+// Section 5.1: at up to 120 dB SPL over 100 Hz to 10 kHz the Christoffel terms and the
+// nonlinear parts are small next to the linear ones. Measured on generated model 2 they
+// stay below 5 % of the largest linear term of any row (worst: the pitch row y6 near the
+// roll resonance, ~300 Hz) and below 1e-3 above 1 kHz.
+TEST(Linearity, Model2IsNearlyLinearUpTo120dB) {
+  auto model = open_model("middle_ear_model_2");
+  const Drive drive = make_drive(*model, make_silence().get());
+  const auto f = frequency_grid(100, 10000, 25, true);
+  const auto r = measure_linearity(*model, model->parameter_defaults(), drive, f, parse_tone_amplitude_pa("120dB"));
+  std::printf("model 2 at 120 dB: Christoffel terms up to %.3e, other nonlinear terms up to %.3e of the linear\n",
+              r.worst_christoffel, r.worst_nonlinear);
+  EXPECT_LT(r.worst_christoffel, 0.05);
+  EXPECT_LT(r.worst_nonlinear, 0.05);
+  for (const auto& pt : r.points)
+    if (pt.f_hz > 1100) {
+      EXPECT_LT(pt.christoffel_ratio, 1e-3) << pt.f_hz;
+      EXPECT_LT(pt.nonlinear_ratio, 1e-3) << pt.f_hz;
+    }
+}
+
+}  // namespace
