@@ -18,7 +18,7 @@ namespace {
 // them, else the first few speeds.
 std::vector<int> plotted(const FrequencyResponse& r) {
   std::vector<int> k;
-  for (const char* name : {"footplate_velocity", "umbo_velocity"})
+  for (const char* name : {"footplate_velocity", "umbo_velocity", "pressure_gain"})
     for (size_t i = 0; i < r.outputs.size(); ++i)
       if (r.outputs[i].name == name) k.push_back(static_cast<int>(i));
   if (k.empty())
@@ -80,6 +80,7 @@ void register_freq_command(CLI::App& app) {
   static bool linear_grid = false;
   static std::vector<std::string> pressures;
   static std::string method = "auto", other, drive_input;
+  static double footplate_area = 3.2;
   auto* cmd = app.add_subcommand("freq", "steady-state frequency response: (K - w^2 M + i w C) X = B P, per pascal");
   add_model_arguments(*cmd, ma);
   add_output_arguments(*cmd, oa);
@@ -93,6 +94,7 @@ void register_freq_command(CLI::App& app) {
   cmd->add_option("--method", method, "auto, direct (LU per frequency) or modal (checked against direct)")->capture_default_str();
   cmd->add_option("--compare", other, "a second model on the same grid and in the same plot (e.g. published:model_2)");
   cmd->add_option("--drive", drive_input, "the model input the pressure drives (default: its pressure input)");
+  cmd->add_option("--footplate-area", footplate_area, "stapes footplate area [mm^2] for the pressure gain")->capture_default_str();
   cmd->callback([] {
     if (step_given->count() && !(step > 0))
       throw std::invalid_argument("--step must be a positive frequency step, got " + std::to_string(step));
@@ -104,7 +106,7 @@ void register_freq_command(CLI::App& app) {
     const auto silence = make_silence();  // a pressure object only to choose the input
     const Drive drive = make_drive(model, silence.get(), drive_input);
     const LinearSystem sys = linear_system(model, m.parameters.values);
-    const FrequencyResponse r = frequency_response(model, sys, drive, response_outputs(model, m.parameters.values), f, method);
+    const FrequencyResponse r = frequency_response(model, sys, drive, response_outputs(model, m.parameters.values, footplate_area), f, method);
 
     std::unique_ptr<Dynamics> second;
     ParameterValues second_parameters;
@@ -119,7 +121,7 @@ void register_freq_command(CLI::App& app) {
       second_parameters = b.parameters;
       const Drive d2 = make_drive(*second, silence.get(), "");
       r2 = frequency_response(*second, linear_system(*second, second_parameters.values), d2,
-                              response_outputs(*second, second_parameters.values), f, method);
+                              response_outputs(*second, second_parameters.values, footplate_area), f, method);
     }
 
     if (!oa.quiet) {

@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -70,6 +71,15 @@ void CompiledDynamics::residual_jacobian(double t, const double* q, const double
 #else
   (void)t, (void)q, (void)u, (void)p, (void)in, (void)a, (void)Jq, (void)Ju;
 #endif
+}
+
+double CompiledDynamics::damper_coefficient(const std::string& name, const double* p) const {
+  if (!m_->element_coefficients) return std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> c(static_cast<size_t>(m_->n_springs + m_->n_dampers));
+  m_->element_coefficients(p, c.data());
+  for (int k = 0; k < m_->n_dampers; ++k)
+    if (name == m_->damper_names[k]) return c[static_cast<size_t>(m_->n_springs + k)];
+  return std::numeric_limits<double>::quiet_NaN();
 }
 
 void CompiledDynamics::check_parameters(const std::vector<double>& p) const {

@@ -61,6 +61,7 @@ class CompiledDynamics final : public Dynamics {
                          double* Ju) const noexcept override;
 
   void check_parameters(const std::vector<double>& p) const override;
+  double damper_coefficient(const std::string& name, const double* p) const override;
 
  private:
   const ossicle_model* m_;

@@ -9,6 +9,7 @@
 // the same command and laid side by side.
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -95,6 +96,12 @@ class Dynamics {
   virtual void residual_jacobian(double /*t*/, const double* /*q*/, const double* /*u*/,
                                  const double* /*p*/, const double* /*in*/, const double* /*a*/,
                                  double* /*Jq*/, double* /*Ju*/) const noexcept {}
+
+  // The damping coefficient of a named damper at parameters p, or NaN when the model
+  // has no damper of that name (published equations have none).
+  virtual double damper_coefficient(const std::string& /*name*/, const double* /*p*/) const {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
 
   // Whether the equations are linear with constant M (then the frequency response and
   // modes are exact, not a linearization).

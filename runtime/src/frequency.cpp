@@ -41,7 +41,8 @@ std::vector<double> frequency_grid(double from, double to, int points, bool loga
   return f;
 }
 
-std::vector<ResponseOutput> response_outputs(const Dynamics& model, const std::vector<double>& p) {
+std::vector<ResponseOutput> response_outputs(const Dynamics& model, const std::vector<double>& p,
+                                             double footplate_area_mm2) {
   const int n = model.n();
   const bool si = model.info().units == "SI";
   const double per_second = si ? 1.0 : 1e3;  // mm/ms → mm/s
@@ -76,6 +77,24 @@ std::vector<ResponseOutput> response_outputs(const Dynamics& model, const std::v
       o.unit = si ? "m/Pa" : "mm/Pa";
     }
     out.push_back(o);
+  }
+  if (const Probe* fp = model.find_probe("footplate_velocity"); fp && !si) {
+    double c = model.damper_coefficient("cochlea_loss", p.data());
+    if (!std::isfinite(c)) c = model.damper_coefficient("cochlea", p.data());
+    if (std::isfinite(c) && c > 0) {
+      if (!(footplate_area_mm2 > 0)) throw std::invalid_argument("the footplate area must be positive");
+      // v [mm/ms] per Pa times c [mg/ms] over A [mm²] is kPa per Pa: × 1000 for Pa/Pa
+      ResponseOutput g;
+      g.name = "pressure_gain";
+      g.unit = "Pa/Pa";
+      g.description = "middle-ear pressure gain: cochlear load force over the footplate area (" +
+                      std::to_string(footplate_area_mm2).substr(0, 4) + " mm^2) per pressure at the eardrum";
+      g.dq = Eigen::RowVectorXd::Zero(n);
+      g.du = Eigen::RowVectorXd::Zero(n);
+      model.probe_gradient(*fp, model.reference_coordinates().data(), p.data(), g.dq.data(), g.du.data());
+      g.scale = 1e3 * c / footplate_area_mm2;
+      out.push_back(g);
+    }
   }
   return out;
 }

@@ -41,8 +41,13 @@ struct FrequencyResponse {
 std::vector<double> frequency_grid(double from_hz, double to_hz, int points, bool logarithmic,
                                    double step_hz = 0);
 
-// The outputs a model offers: coordinates, speeds and probes.
-std::vector<ResponseOutput> response_outputs(const Dynamics& model, const std::vector<double>& p);
+// The outputs a model offers: coordinates, speeds and probes, and the middle-ear
+// pressure gain when the model has a cochlear damper ("cochlea_loss" or "cochlea") and
+// a footplate: the pressure in the vestibule is the cochlear load's force over the
+// footplate area, P_v = c_cochlea · v_footplate / A_fp (Kringlebotn's cochlear input
+// impedance is resistive; a footplate area of 3.2 mm² is the usual figure).
+std::vector<ResponseOutput> response_outputs(const Dynamics& model, const std::vector<double>& p,
+                                             double footplate_area_mm2 = 3.2);
 
 // method: "direct" (an LU solve per frequency), "modal" (one eigen-decomposition of the
 // first-order system, then a sum over modes per frequency; checked against direct
