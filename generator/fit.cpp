@@ -149,12 +149,33 @@ Eigen::Matrix3d second_moment(const Eigen::Matrix3d& inertia) {
   return 0.5 * inertia.trace() * Eigen::Matrix3d::Identity() - inertia;
 }
 
+// The model with the --set values in place of its own (checked: known, given once).
+ModelDef with_values(ModelDef def, const std::vector<std::pair<std::string, double>>& set) {
+  std::set<std::string> seen;
+  for (const auto& [name, value] : set) {
+    const auto it = std::find_if(def.parameters.begin(), def.parameters.end(),
+                                 [&](const ParameterDef& p) { return p.name == name; });
+    if (it == def.parameters.end()) {
+      std::vector<std::string> names;
+      for (const ParameterDef& p : def.parameters) names.push_back(p.name);
+      throw std::invalid_argument("unknown parameter '" + name + "' in --set; expected one of " +
+                                  join(names));
+    }
+    if (!seen.insert(name).second)
+      throw std::invalid_argument("parameter '" + name + "' is given twice in --set");
+    if (!std::isfinite(value))
+      throw std::invalid_argument("--set " + name + ": expected a finite number");
+    it->value = value;
+  }
+  return def;
+}
+
 }  // namespace
 
 // --- Fitter --------------------------------------------------------------------------
 
 Fitter::Fitter(const ModelDef& def, const PublishedTable& table, const FitOptions& options)
-    : def_(def), table_(table), options_(options), model_(def) {
+    : def_(with_values(def, options.set)), table_(table), options_(options), model_(def_) {
   const System& sys = model_.system();
   coefficients_ = table_coefficients(table, options.as_printed, options.relative_tolerance);
   if (options_.max_length <= 0) options_.max_length = sys.definition().units == "SI" ? 0.015 : 15.0;
@@ -208,7 +229,8 @@ Fitter::Fitter(const ModelDef& def, const PublishedTable& table, const FitOption
                        " is not in the table: its rows and columns are not compared");
   for (const std::string& q : table.joint_rows)
     notes_.push_back("joint terms of row " + q +
-                     " are kept out of K: the model's K must not hold them");
+                     " are kept out of K: the model's K must not hold them (--set the "
+                     "model's joint parameters to 0 for the fit)");
 
   // the fitted set
   std::vector<std::string> names;
@@ -250,6 +272,17 @@ Fitter::Fitter(const ModelDef& def, const PublishedTable& table, const FitOption
       throw std::invalid_argument("parameter '" + n + "' is in both --free and --fix");
     free_[k] = false;
     held_[k] = "--fix";
+  }
+  for (const auto& [n, value] : options.set) {
+    const std::size_t k = index(n, "--set");
+    const auto in = [&](const std::vector<std::string>& list) {
+      return std::find(list.begin(), list.end(), n) != list.end();
+    };
+    if ((options.free_given && in(options.free)) || in(options.fix))
+      throw std::invalid_argument("parameter '" + n + "' is in --set and in --" +
+                                  (in(options.fix) ? "fix" : "free"));
+    free_[k] = false;
+    held_[k] = "--set " + number(value, 12) + " (the model file's value is kept)";
   }
   if (std::none_of(free_.begin(), free_.end(), [](bool b) { return b; }))
     throw std::invalid_argument(
@@ -549,7 +582,9 @@ FitResult Fitter::fit(const std::vector<double>* from) {
   auto max_scaled = [&](const Eigen::VectorXd& fvec) {
     return fvec.head(nr).cwiseAbs().maxCoeff();
   };
-  if (status != Eigen::LevenbergMarquardtSpace::ImproperInputParameters) {
+  // --max-iterations 0: no step, the residuals and identifiability of the start as it is
+  if (status != Eigen::LevenbergMarquardtSpace::ImproperInputParameters &&
+      options_.max_iterations > 0) {
     do {
       status = lm.minimizeOneStep(theta);
       ++iterations;
@@ -563,14 +598,17 @@ FitResult Fitter::fit(const std::vector<double>* from) {
     } while (status == Eigen::LevenbergMarquardtSpace::Running &&
              iterations < options_.max_iterations);
   }
-  r.status = status == Eigen::LevenbergMarquardtSpace::Running
+  r.status = options_.max_iterations <= 0
+                 ? "not fitted (--max-iterations 0): the start values as they are"
+             : status == Eigen::LevenbergMarquardtSpace::Running
                  ? "stopped after " + std::to_string(iterations) + " iterations (--max-iterations)"
                  : status_text(status);
   r.iterations = iterations;
   r.evaluations = static_cast<int>(lm.nfev);
 
   std::vector<double> p_fit = p_start;
-  to_parameters(blocks_, theta, p_fit);
+  // (not fitted: the start exactly, without the round trip through the parametrization)
+  if (options_.max_iterations > 0) to_parameters(blocks_, theta, p_fit);
   const std::vector<double> g0 = generated(p_start), g1 = generated(p_fit);
   for (std::size_t i = 0; i < coefficients_.size(); ++i)
     r.coefficients.push_back({coefficients_[i], coefficients_[i].name(table_), g0[i], g1[i]});

@@ -37,6 +37,10 @@ struct FitOptions {
   bool free_given = false;
   std::vector<std::string> free;  // when free_given: exactly these are fitted
   std::vector<std::string> fix;   // removed from the fitted set
+  // Held at these values for the fit, in place of the model file's (which --write leaves
+  // as they are): e.g. model 3's incudo-malleal joint, kappa8=0,...,Mo10=0, whose terms a
+  // table prints beside K ([joint.*]) and not in it.
+  std::vector<std::pair<std::string, double>> set;
   bool as_printed = false;        // compare with `value`, ignoring `corrected`
   double relative_tolerance = 0.005;
   // Weight of the hold on the directions the table does not determine at the start

@@ -10,6 +10,7 @@
 #include "fit.hpp"
 #include "fit_report.hpp"
 #include "model_file.hpp"
+#include "system.hpp"
 #include "write_files.hpp"
 
 namespace {
@@ -45,11 +46,15 @@ void usage(std::ostream& out) {
          "  --free a,b,...       fit exactly these parameters (default: every parameter M, C, K\n"
          "                       depend on, except rigid-body masses, which the thesis states)\n"
          "  --fix c,d,...        hold these at their values\n"
+         "  --set a=1,b=0,...    hold these at the given values for the fit (the model file's\n"
+         "                       values are kept, also by --write): e.g. a joint the table\n"
+         "                       prints beside K ([joint.*]), model 3: kappa8=0,...,Mo10=0\n"
          "  --as-printed         compare with the printed `value`s, ignoring the corrections\n"
          "  --relative X         relative part of the tolerance (default 0.005)\n"
          "  --hold-weight W      weight of the hold on the undetermined directions (default 1)\n"
          "  --max-length L       largest |length| accepted, in the model's unit (default 15 mm)\n"
-         "  --max-iterations N   Levenberg-Marquardt iterations (default 200)\n"
+         "  --max-iterations N   Levenberg-Marquardt iterations (default 200; 0: no fit, the\n"
+         "                       residuals of MODEL as it stands, e.g. for --residuals)\n"
          "  --residuals OUT      write the residual table, Markdown (.md) or CSV (.csv)\n"
          "  --write              rewrite the fitted parameters' `value = ...` in MODEL in place\n"
          "                       (nothing else in the file changes; only when the fit is valid)\n"
@@ -101,6 +106,14 @@ int main(int argc, char** argv) {
         options.free = split(value());
       } else if (a == "--fix") {
         for (const std::string& n : split(value())) options.fix.push_back(n);
+      } else if (a == "--set") {
+        const std::string text = value();
+        try {
+          for (const auto& nv : parse_substitutions(text)) options.set.push_back(nv);
+        } catch (const std::invalid_argument& e) {
+          std::cerr << "ossicle-fit: --set " << text << ": " << e.what() << "\n";
+          return 2;
+        }
       } else if (a == "--as-printed")
         options.as_printed = true;
       else if (a == "--relative")

@@ -175,8 +175,13 @@ TEST(Embedding, Model3WithRollAndJointLockedAndBetaZeroIsModel1) {
                          {{"beta", 0.0}},
                          {"x1", "x2", "x3", "x4", "x5", "x6", "x7"},
                          true,
-                         {"gx", "gy", "gz", "h2", "h3", "IAyy", "IAzz", "IAyz", "ca_ant", "ca_post", "kt_ant",
-                          "kt_post", "ct_ant", "ct_post", "kc", "cc", "kj", "cj"},
+                         // model 1's own (section 4.1.1, fitted to 4.3.2): lengths, the
+                         // malleus tensor (re-derived in model 1's re-oriented frame: model 3's
+                         // near-planar one cannot carry model 1's yaw and pitch inertia), the
+                         // ligaments' sums and the stapes line
+                         {"gx", "gy", "gz", "h2", "h3", "IAxx", "IAyy", "IAzz", "IAxy", "IAyz", "IAzx",
+                          "ca_ant", "ca_post", "kt_ant", "kt_post", "ct_ant", "ct_post", "kc", "cc",
+                          "kj", "cj"},
                          {}});
 }
 
@@ -196,8 +201,10 @@ TEST(Embedding, Model3WithEveryRotationLockedAndBetaZeroIsThe2DModel) {
                          {{"beta", 0.0}},
                          {"w1", "w2", "w3", "w4", "w5"},
                          true,
-                         {"gx", "gy", "gz", "h2", "h3", "mA", "IAyy", "IAzz", "IAyz", "mD", "kc",
-                          "cc", "kj", "cj"},
+                         // model 1's geometry and malleus tensor (they do not enter), the 2D
+                         // model's effective masses and stapes line (section 4.3.1)
+                         {"gx", "gy", "gz", "h2", "h3", "mA", "IAxx", "IAyy", "IAzz", "IAxy", "IAyz",
+                          "IAzx", "mD", "kc", "cc", "kj", "cj"},
                          T});
 }
 

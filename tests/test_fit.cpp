@@ -117,6 +117,76 @@ TEST(FitSynthetic, FreeingTheRigidBodyMassIsHonoured) {
   EXPECT_EQ(std::count(f.begin(), f.end(), "m_r"), 0);
 }
 
+// --set holds a parameter at a given value for the fit (model 3's joint, whose terms the
+// table prints beside K): the value enters M, C, K, is not fitted, and is not written.
+TEST(FitSynthetic, SetHoldsAParameterAtTheGivenValue) {
+  const ModelDef def = read_model_file(source(kRocker));
+  const PublishedTable table = read_published_table(source(kRockerTable));
+  const std::size_t kt = static_cast<std::size_t>(Index(
+      [&] {
+        std::vector<std::string> n;
+        for (const auto& p : def.parameters) n.push_back(p.name);
+        return n;
+      }(),
+      "kt"));
+  ASSERT_LT(kt, def.parameters.size());
+  const double doubled = 2 * def.parameters[kt].value;
+  FitOptions options;
+  options.set = {{"kt", doubled}};
+  Fitter fitter(def, table, options);
+  const auto free = fitter.free_parameters();
+  EXPECT_EQ(std::count(free.begin(), free.end(), "kt"), 0);
+  EXPECT_EQ(fitter.start()[kt], doubled);
+  const FitResult r = fitter.fit();
+  EXPECT_EQ(r.parameters[kt].fitted, doubled);
+  EXPECT_FALSE(r.parameters[kt].free);
+  EXPECT_NE(r.parameters[kt].held.find("--set"), std::string::npos) << r.parameters[kt].held;
+  // the set value is in K: the roll row cannot be met with a doubled torsion spring
+  EXPECT_GT(r.max_scaled_after(), 10);
+  // and the model's own value reproduces the table (the set value was the only change)
+  options.set = {{"kt", def.parameters[kt].value}};
+  Fitter same(def, table, options);
+  EXPECT_LT(same.fit().max_scaled_after(), 1e-6);
+  options.set = {{"nope", 1.0}};
+  EXPECT_THROW({ Fitter f(def, table, options); }, std::invalid_argument);
+  options.set = {{"kt", 1.0}, {"kt", 2.0}};
+  EXPECT_THROW({ Fitter f(def, table, options); }, std::invalid_argument);
+  options.set = {{"kt", 1.0}};
+  options.fix = {"kt"};
+  EXPECT_THROW({ Fitter f(def, table, options); }, std::invalid_argument);
+
+  // the command: --write leaves a --set parameter's value in the file as it was
+  TempDir tmp;
+  const fs::path model = tmp.path() / "rocker.toml";
+  fs::copy_file(source(kRocker), model);
+  const Outcome run = Fit(ShellQuoted(model.string()) + " --published " + kRockerTable +
+                              " --set kt=" + std::to_string(doubled) + " --write --quiet",
+                          tmp);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const ModelDef after = read_model_file(model.string());
+  EXPECT_EQ(after.parameters[kt].value, def.parameters[kt].value);
+  EXPECT_EQ(Fit(kRocker + " --published " + kRockerTable + " --set kt", tmp).exit_code, 2);
+  const Outcome unknown = Fit(kRocker + " --published " + kRockerTable + " --set zz=1", tmp);
+  EXPECT_EQ(unknown.exit_code, 1);
+  EXPECT_NE(unknown.err.find("unknown parameter 'zz' in --set"), std::string::npos) << unknown.err;
+}
+
+// --max-iterations 0 reports the start as it is: no parameter moves, no residual changes.
+TEST(FitSynthetic, ZeroIterationsReportsTheStartUnchanged) {
+  const ModelDef def = read_model_file(source(kRocker));
+  FitOptions options;
+  options.max_iterations = 0;
+  Fitter fitter(def, read_published_table(source(kRockerTable)), options);
+  const std::vector<double> start = Perturbed(def, fitter.free_parameters());
+  const FitResult r = fitter.fit(&start);
+  EXPECT_GT(r.max_scaled_after(), 1) << "the perturbation must show";
+  EXPECT_EQ(r.max_scaled_after(), r.max_scaled_before());
+  EXPECT_EQ(r.iterations, 0);
+  for (std::size_t k = 0; k < start.size(); ++k)
+    EXPECT_EQ(r.parameters[k].fitted, start[k]) << r.parameters[k].name;
+  EXPECT_NE(r.status.find("not fitted"), std::string::npos) << r.status;
+}
+
 TEST(FitSynthetic, CommittedTableIsTheModelsOwn) {
   TempDir tmp;
   const fs::path out = tmp.path() / "table.toml";
@@ -432,7 +502,7 @@ TEST(FitCommand, ClearErrors) {
 TEST(FitModel2, DraftFitMakesNoResidualWorseAndNamesWhatIsNotIdentified) {
   TempDir tmp;
   const fs::path model = tmp.path() / "model_2.toml";
-  fs::copy_file(source("models/middle_ear/model_2.toml"), model);
+  fs::copy_file(source("tests/models/fit/model_2_draft.toml"), model);
   const ModelDef def = read_model_file(model.string());
   const PublishedTable table = read_published_table(source("models/thesis/model_2.toml"));
   Fitter fitter(def, table, FitOptions{});

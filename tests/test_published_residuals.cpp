@@ -3,11 +3,14 @@
 // C and K, with the corrected value where CORRECTIONS.md gives one. A coefficient the
 // print does not list is 0.
 //
-// The parameters are hand-derived (models/middle_ear/README.md), so not every coefficient
-// is met. Each model's present worst absolute residual per matrix is pinned below as a
-// tolerance: the test fails if a model gets worse. The README says, coefficient by
-// coefficient, why each residual above the printed rounding remains; tighten the
-// tolerances after the least-squares fit (issue 3, ossicle-fit).
+// The parameters are fitted (ossicle-fit, models/middle_ear/README.md "Status of the fit").
+// Two measures per matrix: the worst absolute residual, and the goal of issue 3 (a
+// coefficient is met when within max(0.5 % of it, half a unit of its printed last
+// decimal); an entry the print omits takes half a unit of the finest decimal printed in
+// its row, as ossicle-fit does, reimplemented here independently). The worst absolute
+// and scaled residuals are pinned with a small margin and the number of coefficients
+// beyond the goal exactly (0 for models 1, 2, 3; the 2D model's 4 structural misses): the
+// test fails if a model gets worse.
 #include <gtest/gtest.h>
 
 #include <toml++/toml.h>
@@ -30,6 +33,7 @@ namespace {
 struct PublishedMatrix {
   std::vector<double> value;  // corrected where present, else as printed; 0 if not listed
   std::vector<double> band;   // half a unit of the last printed digit (0 if not listed)
+  std::vector<double> goal;   // issue 3's tolerance: max(0.5 %, band); unlisted: row's finest band
 };
 
 struct PublishedTable {
@@ -56,7 +60,7 @@ PublishedTable read_published(const std::string& file) {
   }
   const std::size_t n = out.letters.size();
   for (const char* name : {"M", "C", "K"}) {
-    PublishedMatrix m{std::vector<double>(n * n, 0.0), std::vector<double>(n * n, 0.0)};
+    PublishedMatrix m{std::vector<double>(n * n, 0.0), std::vector<double>(n * n, 0.0), {}};
     const toml::table* rows = t[name].as_table();
     if (!rows) throw std::runtime_error(file + ": no [" + name + ".*]");
     for (const auto& [q, row] : *rows) {
@@ -71,6 +75,22 @@ PublishedTable read_published(const std::string& file) {
         m.band[i * n + j] = printed.empty() ? 0.05 : 0.5 * std::pow(10.0, -printed_decimals(printed));
       }
     }
+    // the goal: listed entries max(0.5 % of |value|, band); an omitted one half a unit of
+    // the finest decimal printed in its row (else in the matrix)
+    m.goal.assign(n * n, 0.0);
+    double finest_matrix = 0;
+    for (const double b : m.band)
+      if (b > 0 && (finest_matrix == 0 || b < finest_matrix)) finest_matrix = b;
+    for (std::size_t i = 0; i < n; ++i) {
+      double finest = 0;
+      for (std::size_t j = 0; j < n; ++j)
+        if (m.band[i * n + j] > 0 && (finest == 0 || m.band[i * n + j] < finest)) finest = m.band[i * n + j];
+      if (finest == 0) finest = finest_matrix;
+      for (std::size_t j = 0; j < n; ++j) {
+        const std::size_t k = i * n + j;
+        m.goal[k] = m.band[k] > 0 ? std::max(0.005 * std::fabs(m.value[k]), m.band[k]) : finest;
+      }
+    }
     out.matrix[name] = m;
   }
   return out;
@@ -80,6 +100,8 @@ struct Residual {
   double worst = 0;                 // max |generated - published| over all n x n entries
   std::string where;                // the worst entry, as "[q_i, q_j] generated vs published"
   int outside_rounding = 0;         // entries beyond the printed rounding (unlisted: 1e-9)
+  int beyond_goal = 0;              // entries beyond issue 3's goal (PublishedMatrix::goal)
+  double worst_scaled = 0;          // max |generated - published| / goal
   int entries = 0;
 };
 
@@ -87,7 +109,9 @@ struct Residual {
 struct Case {
   std::string model, table, label;
   std::vector<std::pair<std::string, double>> set;  // --set (model 3: its joint's nonlinear part off)
-  double tolerance_M, tolerance_C, tolerance_K;
+  double tolerance_M, tolerance_C, tolerance_K;  // worst absolute residual, per matrix
+  double tolerance_scaled;                        // worst scaled residual, all three
+  int beyond_goal;                                // coefficients not met, all three
 };
 
 std::map<std::string, Residual> residuals(const Case& c) {
@@ -125,6 +149,8 @@ std::map<std::string, Residual> residuals(const Case& c) {
         const double g = eval((*generated)[i * n + j]), diff = std::fabs(g - m.value[k]);
         ++res.entries;
         if (diff > std::max(m.band[k], 1e-9)) ++res.outside_rounding;
+        if (diff > m.goal[k]) ++res.beyond_goal;
+        res.worst_scaled = std::max(res.worst_scaled, diff / m.goal[k]);
         if (diff > res.worst || res.where.empty()) {
           res.worst = diff;
           char text[160];
@@ -138,18 +164,21 @@ std::map<std::string, Residual> residuals(const Case& c) {
   return out;
 }
 
-// Pinned at the present hand-derived parameters (measured, then rounded up by < 1 %);
-// README.md, "Residuals against the published tables", explains each.
+// Pinned at the fitted parameters (measured, then rounded up by < 1 %); README.md,
+// "Residuals against the published tables", explains each.
 const std::vector<Case>& cases() {
   static const std::vector<Case> all{
+      // model 3 fitted to 4.3.4 with its joint out of K (the print keeps it apart)
       {"model_3.toml", "model_3.toml", "model 3 (4.3.4)",
        {{"kappa8", 0}, {"kappa9", 0}, {"kappa10", 0}, {"Mo8", 0}, {"Mo9", 0}, {"Mo10", 0}},
-       9.70, 0.0142, 0.226},  // M: the malleus x incus cross block (m7,10 115.82 vs 106.13)
-      {"model_2.toml", "model_2.toml", "model 2 (4.3.3)", {}, 0.00135, 0.00522, 0.226},
-      // model 1: every coefficient within its printed rounding (k44 1836.42 vs "1836.")
-      {"model_1.toml", "model_1.toml", "model 1 (4.3.2)", {}, 0.0048, 0.048, 0.42},
-      // the 2D model: structural (no lever, no mass coupling; README.md, CORRECTIONS.md)
-      {"model_2d.toml", "model_2d.toml", "2D model (4.3.1)", {}, 23.81, 648.01, 360.0},
+       5.37, 0.0595, 9.97, 0.64, 0},  // M: m66 1691.07 vs 1685.71 (0.32 %), K: k77 (0.045 %)
+      // model 2 = model 3 locked, every parameter shared: model 3's fit, not its own
+      {"model_2.toml", "model_2.toml", "model 2 (4.3.3)", {}, 5.37, 0.0110, 9.97, 0.64, 0},
+      // model 1 fitted with model 3's shared values: k44 1836.47 vs "1836.", c56 -215.26
+      {"model_1.toml", "model_1.toml", "model 1 (4.3.2)", {}, 0.0029, 0.0578, 0.467, 0.055, 0},
+      // the 2D model: structural (no lever, no mass coupling; README.md, CORRECTIONS.md):
+      // m4,11 (twice), k44, c44
+      {"model_2d.toml", "model_2d.toml", "2D model (4.3.1)", {}, 23.81, 648.01, 360.0, 200.01, 4},
   };
   return all;
 }
@@ -161,13 +190,19 @@ TEST_P(PublishedResiduals, WorstResidualPerMatrixIsPinned) {
   const std::map<std::string, Residual> res = residuals(c);
   const std::map<std::string, double> tolerance{
       {"M", c.tolerance_M}, {"C", c.tolerance_C}, {"K", c.tolerance_K}};
+  int beyond_goal = 0;
+  double worst_scaled = 0;
   for (const auto& [name, r] : res) {
     std::printf("  %-16s %s: worst |generated - published| %-9.4g at %-40s %3d of %3d beyond "
-                "the printed rounding (pinned at %g)\n",
+                "the printed rounding, %d beyond the goal, worst scaled %.4g (pinned at %g)\n",
                 c.label.c_str(), name.c_str(), r.worst, r.where.c_str(), r.outside_rounding,
-                r.entries, tolerance.at(name));
+                r.entries, r.beyond_goal, r.worst_scaled, tolerance.at(name));
     EXPECT_LE(r.worst, tolerance.at(name)) << c.label << " " << name << ": " << r.where;
+    beyond_goal += r.beyond_goal;
+    worst_scaled = std::max(worst_scaled, r.worst_scaled);
   }
+  EXPECT_EQ(beyond_goal, c.beyond_goal) << c.label;
+  EXPECT_LE(worst_scaled, c.tolerance_scaled) << c.label;
 }
 
 INSTANTIATE_TEST_SUITE_P(MiddleEar, PublishedResiduals,
@@ -178,11 +213,13 @@ INSTANTIATE_TEST_SUITE_P(MiddleEar, PublishedResiduals,
                          });
 
 TEST(PublishedResiduals, TheComparisonCanFail) {
-  // model 2 with model 1's cochlear stiffness: its K leaves the pinned tolerance
+  // model 2 with model 1's cochlear stiffness (1 % more): K leaves the goal and its pin
   Case wrong = cases()[1];
   wrong.set = {{"kc", 889.05}};
   const std::map<std::string, Residual> res = residuals(wrong);
-  EXPECT_GT(res.at("K").worst, 10 * wrong.tolerance_K);
+  EXPECT_GT(res.at("K").worst, wrong.tolerance_K);
+  EXPECT_GT(res.at("K").beyond_goal, 0);
+  EXPECT_EQ(res.at("M").beyond_goal, 0);
   EXPECT_LE(res.at("M").worst, wrong.tolerance_M);
 }
 
