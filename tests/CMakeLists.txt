@@ -84,3 +84,9 @@ ossicle_runtime_test(test_modes_frequency)
 ossicle_runtime_test(test_transient)
 ossicle_runtime_test(test_runtime_inputs)
 ossicle_runtime_test(test_ossicle_program)
+# State sets and joint transitions (issue 5): the triple pendulum with its third joint
+# locked against an independently derived double pendulum with a composite second link.
+add_generated_model(double_pendulum_composite MODEL ${PROJECT_SOURCE_DIR}/tests/models/double_pendulum_composite.toml
+                    OUTPUT_DIR ${PROJECT_BINARY_DIR}/test_kernels)
+ossicle_runtime_test(test_state_set)
+target_link_libraries(test_state_set PRIVATE ossicle_model_double_pendulum_composite)

@@ -51,5 +51,6 @@ void register_modes_command(CLI::App& app);
 void register_freq_command(CLI::App& app);
 void register_sim_command(CLI::App& app);
 void register_linearity_command(CLI::App& app);
+void register_joint_command(CLI::App& app);
 
 }  // namespace ossicle::runtime::cli

@@ -1,0 +1,455 @@
+#include "joint.hpp"
+
+#include <algorithm>
+#include <boost/math/tools/minima.hpp>
+#include <boost/math/tools/roots.hpp>
+#include <boost/numeric/odeint.hpp>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <stdexcept>
+
+#include "progress.hpp"
+
+namespace ossicle::runtime {
+namespace odeint = boost::numeric::odeint;
+namespace {
+
+using State = std::vector<double>;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// One event function g(t) on the dense output of the current step:
+//   release   g = |R_l| − threshold_l   (locked l; fires when it turns positive)
+//   return    g = q_l − lock value      (open lockable l; fires on either sign change)
+struct EventFunction {
+  int coordinate = -1;
+  bool release = false;
+};
+
+struct Candidate {
+  double t = kInf;  // the end of TOMS 748's bracket after the sign change
+  double a = 0, ga = 0, gb = 0;
+  int function = -1;
+  bool by_extremum = false;
+};
+
+std::string format_g(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+}  // namespace
+
+double default_threshold(const Dynamics& model, const std::vector<double>& p, int i) {
+  const std::string name = model.coordinate_names()[static_cast<size_t>(i)];
+  std::string digits;
+  for (char c : name)
+    if (std::isdigit(static_cast<unsigned char>(c))) digits += c;
+  // the published model 3 names them Mo_z8.. (published.cpp); the generated one Mo8..
+  for (const std::string& candidate : {"Mo_" + name, "Mo" + digits}) {
+    if (candidate == "Mo") continue;
+    for (int j = 0; j < model.n_parameters(); ++j)
+      if (model.parameter_names()[static_cast<size_t>(j)] == candidate)
+        return p[static_cast<size_t>(j)];
+  }
+  return kInf;
+}
+
+JointResult simulate_joint(const Dynamics& model, const std::vector<double>& p, const Drive& drive,
+                           const JointOptions& o) {
+  const int n = model.n();
+  // inputs: checked before anything runs
+  if (!(o.duration > 0)) throw std::invalid_argument("joint: the duration must be positive");
+  const double step = o.output_step > 0 ? o.output_step : o.duration / 1000;
+  if (o.output_step < 0 || !(step > 0))
+    throw std::invalid_argument("joint: the output step must be positive");
+  if (o.duration / step > 1e8) throw std::invalid_argument("joint: more than 1e8 output samples");
+  if (!(o.abs_tol > 0) || !(o.rel_tol > 0))
+    throw std::invalid_argument("joint: tolerances must be positive");
+  if (o.initial.n() != n)
+    throw std::invalid_argument("joint: the state set has " + std::to_string(o.initial.n()) +
+                                " entries; expected " + std::to_string(n));
+  if (!o.threshold.empty() && static_cast<int>(o.threshold.size()) != n)
+    throw std::invalid_argument("joint: expected " + std::to_string(n) + " thresholds, got " +
+                                std::to_string(o.threshold.size()));
+  if (!o.lockable.empty() && static_cast<int>(o.lockable.size()) != n)
+    throw std::invalid_argument("joint: expected " + std::to_string(n) + " lockable flags, got " +
+                                std::to_string(o.lockable.size()));
+  if (!o.q0.empty() && static_cast<int>(o.q0.size()) != n)
+    throw std::invalid_argument("joint: q0 needs " + std::to_string(n) + " values");
+  if (!o.u0.empty() && static_cast<int>(o.u0.size()) != n)
+    throw std::invalid_argument("joint: u0 needs " + std::to_string(n) + " values");
+  if (o.event_samples < 1)
+    throw std::invalid_argument("joint: event_samples must be at least 1, got " +
+                                std::to_string(o.event_samples));
+  if (!(o.event_tol > 0))
+    throw std::invalid_argument("joint: the event tolerance must be positive");
+  if (!(o.hold > 0))
+    throw std::invalid_argument("joint: hold must be positive, got " + format_g(o.hold));
+  if (!(o.dwell >= 0) || !(o.max_step >= 0))
+    throw std::invalid_argument("joint: dwell and max_step must not be negative");
+
+  const StateSet& set0 = o.initial;
+  std::vector<double> threshold(static_cast<size_t>(n), kInf);
+  std::vector<char> lockable(static_cast<size_t>(n), 0);
+  for (int i = 0; i < n; ++i) {
+    const size_t k = static_cast<size_t>(i);
+    threshold[k] = o.threshold.empty() ? default_threshold(model, p, i) : o.threshold[k];
+    if (!(threshold[k] > 0))
+      throw std::invalid_argument("joint: the threshold of " + model.coordinate_names()[k] +
+                                  " must be positive, got " + format_g(threshold[k]));
+    lockable[k] = o.lockable.empty() ? set0.locked(i) : o.lockable[k];
+  }
+
+  // initial state: locked coordinates at their lock values, at rest
+  ConstrainedSystem sys(model, p.data(), drive, set0);
+  State x(static_cast<size_t>(sys.size()), 0.0);
+  for (int i = 0; i < n; ++i) {
+    const size_t k = static_cast<size_t>(i);
+    const double q = o.q0.empty()
+                         ? (set0.locked(i) ? set0.lock_value[k] : model.reference_coordinates()[k])
+                         : o.q0[k];
+    const double u = o.u0.empty() ? 0.0 : o.u0[k];
+    if (set0.locked(i) && (q != set0.lock_value[k] || u != 0.0))
+      throw std::invalid_argument("joint: " + model.coordinate_names()[k] + " is locked at " +
+                                  format_g(set0.lock_value[k]) + " with zero speed; got q0 = " +
+                                  format_g(q) + ", u0 = " + format_g(u));
+    x[k] = q;
+    x[static_cast<size_t>(n) + k] = u;
+  }
+
+  // output samples and the input's breakpoints (the integrator restarts there)
+  std::vector<double> samples;
+  const long count = static_cast<long>(std::floor(o.duration / step * (1 + 1e-12)));
+  for (long k = 0; k <= count; ++k) samples.push_back(static_cast<double>(k) * step);
+  if (o.duration - samples.back() > 1e-9 * step) samples.push_back(o.duration);
+  std::vector<double> breaks;
+  if (drive.pressure)
+    for (double b : drive.pressure->breakpoints()) {
+      const double tb = b / drive.seconds_per_time_unit;
+      if (tb > 0 && tb < o.duration) breaks.push_back(tb);
+    }
+  std::sort(breaks.begin(), breaks.end());
+  breaks.push_back(o.duration);
+
+  JointResult r;
+  r.n = n;
+  double impact_loss = 0;
+  std::vector<double> R(static_cast<size_t>(n));
+  auto record = [&](const State& xs, double t) {
+    sys.reactions(t, xs.data(), R.data());
+    r.t.push_back(t);
+    for (int i = 0; i < n; ++i) {
+      const size_t k = static_cast<size_t>(i);
+      r.q.push_back(xs[k]);
+      r.u.push_back(xs[static_cast<size_t>(n) + k]);
+      r.reaction.push_back(sys.state_set().locked(i) ? R[k] : kNaN);
+      r.free.push_back(sys.state_set().free[k]);
+    }
+    r.work_in.push_back(xs[static_cast<size_t>(2 * n)]);
+    r.dissipated.push_back(xs[static_cast<size_t>(2 * n + 1)]);
+    r.impact_loss.push_back(impact_loss);
+  };
+  auto check = [&](const State& xs, double t) {
+    for (double v : xs)
+      if (!std::isfinite(v))
+        throw std::runtime_error(
+            "joint: integration failed at t = " + format_g(t) + " " + time_unit(model) +
+            (sys.failed() ? ": the free rows' mass matrix is not positive definite there"
+                          : ": the state is not finite"));
+  };
+
+  Progress progress("ossicle: joint " + model.info().name, o.progress);
+  const auto start = std::chrono::steady_clock::now();
+  record(x, 0.0);
+  size_t next_sample = 1, next_break = 0;
+  std::vector<double> last_change(static_cast<size_t>(n), -kInf);
+
+  auto stepper =
+      odeint::make_dense_output(o.abs_tol, o.rel_tol, odeint::runge_kutta_dopri5<State>());
+  double t = 0;
+  stepper.initialize(x, t, std::min(step, o.duration) / 16);
+  State xs(x.size()), xe(x.size());
+  const int K = o.event_samples;
+  std::vector<double> ts(static_cast<size_t>(K + 1));
+  std::vector<EventFunction> functions;
+  std::vector<double> G;  // (K + 1) × functions, sample-major
+
+  // g of function f at time tau on the current step's dense output
+  // (the state and reactions at the last tau are kept: every function is sampled at the
+  // same times; `cached` is cleared whenever xs, R or the dense output change otherwise)
+  double cached_tau = 0;
+  bool cached = false, cached_reactions = false;
+  auto g_at = [&](const EventFunction& f, double tau) {
+    if (!cached || tau != cached_tau) {
+      ++r.event_evaluations;
+      stepper.calc_state(tau, xs);
+      cached = true, cached_reactions = false, cached_tau = tau;
+    }
+    const size_t c = static_cast<size_t>(f.coordinate);
+    if (!f.release) return xs[c] - sys.state_set().lock_value[c];
+    if (!cached_reactions) sys.reactions(tau, xs.data(), R.data()), cached_reactions = true;
+    return std::abs(R[c]) - threshold[c];
+  };
+
+  while (t < o.duration) {
+    while (next_break + 1 < breaks.size() && breaks[next_break] <= t) ++next_break;
+    const double t_stop = breaks[next_break];
+    double dt = stepper.current_time_step();
+    if (o.max_step > 0) dt = std::min(dt, o.max_step);
+    if (t + dt > t_stop) dt = t_stop - t;
+    if (dt != stepper.current_time_step()) stepper.initialize(stepper.current_state(), t, dt);
+    const auto [t0, t1] = stepper.do_step(std::ref(sys));
+    ++r.steps;
+    check(stepper.current_state(), t1);
+
+    // the event functions active over this step
+    functions.clear();
+    for (int i = 0; i < n; ++i) {
+      const size_t k = static_cast<size_t>(i);
+      // a release is not looked for while the coordinate dwells in its new state
+      if (sys.state_set().locked(i) && std::isfinite(threshold[k])) {
+        if (t0 - last_change[k] >= o.dwell) functions.push_back({i, true});
+      } else if (!sys.state_set().locked(i) && lockable[k]) {
+        functions.push_back({i, false});
+      }
+    }
+    Candidate first;
+    cached = false;
+    if (!functions.empty()) {
+      // sample every function at K + 1 points of the step
+      const size_t F = functions.size();
+      G.assign(static_cast<size_t>(K + 1) * F, 0.0);
+      for (int s = 0; s <= K; ++s) {
+        const double tau = s == K ? t1 : t0 + (t1 - t0) * s / K;
+        ts[static_cast<size_t>(s)] = tau;
+        for (size_t f = 0; f < F; ++f) G[static_cast<size_t>(s) * F + f] = g_at(functions[f], tau);
+      }
+      for (size_t f = 0; f < F; ++f) {
+        auto g = [&](double tau) { return g_at(functions[f], tau); };
+        auto Gs = [&](int s) { return G[static_cast<size_t>(s) * F + f]; };
+        // a bracket [a, b] of the first sign change over the step, ga = g(a)
+        double a = kNaN, b = kNaN, ga = kNaN;
+        bool by_extremum = false;
+        if (functions[f].release && Gs(0) > 0) {
+          a = b = t0,
+          ga = Gs(0);  // beyond the threshold as the step starts (t = 0, end of a dwell)
+        }
+        // a sign change between samples (a release fires only on − → +)
+        for (int s = 0; s < K && std::isnan(a); ++s) {
+          const double g0 = Gs(s), g1 = Gs(s + 1);
+          const bool change = functions[f].release ? (g0 < 0 && g1 >= 0)
+                                                   : (g0 != 0 && (g1 == 0 || (g0 < 0) != (g1 < 0)));
+          if (change) a = ts[static_cast<size_t>(s)], b = ts[static_cast<size_t>(s + 1)], ga = g0;
+        }
+        // no sign change among the samples: refine the sampled minima of |g| (the
+        // extremum check), so that a double crossing inside one interval is found
+        if (std::isnan(a) && o.extremum_check) {
+          double sgn = 0;
+          for (int s = 0; s <= K && sgn == 0; ++s) sgn = Gs(s) > 0 ? 1 : Gs(s) < 0 ? -1 : 0;
+          for (int s = 0; s <= K && sgn != 0 && std::isnan(a); ++s) {
+            const double h = sgn * Gs(s);
+            const bool minimum =
+                (s == 0 || h <= sgn * Gs(s - 1)) && (s == K || h <= sgn * Gs(s + 1));
+            if (!minimum) continue;
+            const int left = std::max(0, s - 1), right = std::min(K, s + 1);
+            if (!(sgn * Gs(left) > 0)) continue;  // starts on the lock itself: it just changed
+            boost::uintmax_t iterations = 60;
+            const auto m = boost::math::tools::brent_find_minima(
+                [&](double tau) { return sgn * g(tau); }, ts[static_cast<size_t>(left)],
+                ts[static_cast<size_t>(right)], 40, iterations);
+            if (m.second < 0)
+              a = ts[static_cast<size_t>(left)], b = m.first, ga = Gs(left), by_extremum = true;
+          }
+        }
+        if (std::isnan(a)) continue;
+        // locate the root by TOMS 748 to a bracket of event_tol
+        double ra = a, rb = b;
+        const double gb = b == a ? ga : g(b);
+        if (b > a && gb != 0) {
+          boost::uintmax_t iterations = 200;
+          const double tol = o.event_tol;
+          const auto root = boost::math::tools::toms748_solve(
+              g, a, b, ga, gb, [tol](double lo, double hi) { return hi - lo <= tol; }, iterations);
+          ra = root.first, rb = root.second;
+        } else {
+          ra = b;
+        }
+        if (rb < first.t) {
+          first.by_extremum = by_extremum;
+          first.t = rb;
+          first.a = ra;
+          first.ga = g(ra);
+          first.gb = g(rb);
+          first.function = static_cast<int>(f);
+        }
+      }
+    }
+
+    cached = false;
+    // output samples up to the event (or the step's end)
+    const double t_ok = first.function >= 0 ? first.t : t1;
+    while (next_sample < samples.size() && samples[next_sample] <= t_ok) {
+      stepper.calc_state(samples[next_sample], xs);
+      record(xs, samples[next_sample]);
+      progress.update(samples[next_sample] / o.duration);
+      ++next_sample;
+    }
+    if (first.function < 0) {
+      t = t1;
+      if (t >= t_stop && t < o.duration)
+        stepper.initialize(stepper.current_state(), t, stepper.current_time_step());
+      continue;
+    }
+
+    // the transition at first.t
+    const EventFunction ev = functions[static_cast<size_t>(first.function)];
+    const size_t c = static_cast<size_t>(ev.coordinate);
+    stepper.calc_state(first.t, xe);
+    Transition tr;
+    tr.t = first.t;
+    tr.coordinate = ev.coordinate;
+    tr.bracket = first.t - first.a;
+    tr.g_left = first.ga;
+    tr.g_right = first.gb;
+    tr.found_by_extremum = first.by_extremum;
+    tr.speed_before = xe[static_cast<size_t>(n) + c];
+    std::vector<char> mask = sys.state_set().free;
+    const bool dwelling = first.t - last_change[c] < o.dwell;
+    if (ev.release) {
+      sys.reactions(first.t, xe.data(), R.data());
+      tr.reaction = R[c];
+      tr.kind = "released";
+      mask[c] = 1;
+      sys.set_free(mask);
+      last_change[c] = first.t;
+    } else {
+      // the coordinate is back at its lock value: impose if it holds (and dwell is over)
+      xe[c] = sys.state_set().lock_value[c];
+      State trial = xe;
+      mask[c] = 0;
+      const std::vector<char> before = sys.state_set().free;
+      const double lost = sys.impose(first.t, trial, mask);
+      sys.reactions(first.t, trial.data(), R.data());
+      tr.reaction = R[c];
+      if (!dwelling && std::abs(R[c]) <= o.hold * threshold[c]) {
+        tr.kind = "imposed";
+        tr.energy_lost = lost;
+        impact_loss += lost;
+        xe = trial;
+        last_change[c] = first.t;
+      } else {
+        tr.kind = "crossed";
+        sys.set_free(before);
+      }
+    }
+    tr.state_set = sys.state_set().mask();
+    r.transitions.push_back(tr);
+    if (static_cast<long>(r.transitions.size()) > o.max_transitions)
+      throw std::runtime_error(
+          "joint: more than " + std::to_string(o.max_transitions) +
+          " transitions by t = " + format_g(first.t) + " " + time_unit(model) +
+          " (chattering?): raise max_transitions, or use a dwell or a hold fraction below 1");
+    check(xe, first.t);
+    t = first.t;
+    stepper.initialize(xe, t, std::max(stepper.current_time_step(), 16 * o.event_tol));
+  }
+  progress.finish();
+  r.rhs_evaluations = sys.evaluations();
+  r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+Table joint_table(const Dynamics& model, const std::vector<double>& p, const Drive& drive,
+                  const JointResult& r, const std::vector<char>& shown) {
+  const int n = model.n();
+  const std::string tu = time_unit(model);
+  const bool si = model.info().units == "SI";
+  const std::string energy = si ? "J" : "nJ";  // mg mm² / ms² = 1e-9 J
+  Table table;
+  table.reserve(r.t.size());
+  const int ct = table.add_column({"t", tu, "time"});
+  const int cp = table.add_column({"p_in", "Pa", "sound pressure at the eardrum"});
+  std::vector<int> cq, cu, cR, cf;
+  for (int i = 0; i < n; ++i)
+    cq.push_back(
+        table.add_column({model.coordinate_names()[i], model.coordinate_units()[i], "coordinate"}));
+  for (int i = 0; i < n; ++i)
+    cu.push_back(
+        table.add_column({"d" + model.coordinate_names()[i], model.coordinate_units()[i] + "/" + tu,
+                          "speed of " + model.coordinate_names()[i]}));
+  for (int i = 0; i < n; ++i) {
+    if (!shown[static_cast<size_t>(i)]) {
+      cR.push_back(-1), cf.push_back(-1);
+      continue;
+    }
+    const std::string& name = model.coordinate_names()[i];
+    const bool angle = model.coordinate_units()[i] == "rad";
+    const std::string unit = angle ? (si ? "N*m" : "mN*mm") : (si ? "N" : "mN");
+    cR.push_back(table.add_column({"R_" + name, unit,
+                                   "kineto-static reaction the lock on " + name +
+                                       " supplies (M_lf du_f - F_l); empty while free"}));
+    cf.push_back(
+        table.add_column({"free_" + name, "", "1 while " + name + " is free, 0 while locked"}));
+  }
+  const int cT = table.add_column({"T", energy, "kinetic energy"});
+  const int cV = table.add_column({"V", energy, "potential energy"});
+  const int cW = table.add_column({"W_in", energy, "work done by the applied loads since t = 0"});
+  const int cD = table.add_column(
+      {"D", energy, "energy dissipated by the dampers since t = 0 (integral of 2R)"});
+  const int cI = table.add_column(
+      {"E_impact", energy, "kinetic energy lost in the impulses that imposed locks"});
+  const int cB =
+      table.add_column({"balance", energy,
+                        "W_in - D - E_impact - (T + V - T0 - V0): zero but for integration error"});
+  double E0 = 0;
+  for (size_t k = 0; k < r.t.size(); ++k) {
+    const double t = r.t[k];
+    const double* q = &r.q[k * static_cast<size_t>(n)];
+    const double* u = &r.u[k * static_cast<size_t>(n)];
+    table.column(ct).push_back(t);
+    table.column(cp).push_back(drive.pressure ? drive.pressure->at(t * drive.seconds_per_time_unit)
+                                              : 0.0);
+    for (int i = 0; i < n; ++i) {
+      table.column(cq[static_cast<size_t>(i)]).push_back(q[i]);
+      table.column(cu[static_cast<size_t>(i)]).push_back(u[i]);
+      if (cR[static_cast<size_t>(i)] >= 0) {
+        table.column(cR[static_cast<size_t>(i)])
+            .push_back(r.reaction[k * static_cast<size_t>(n) + static_cast<size_t>(i)]);
+        table.column(cf[static_cast<size_t>(i)])
+            .push_back(r.free[k * static_cast<size_t>(n) + static_cast<size_t>(i)]);
+      }
+    }
+    const double T = model.kinetic_energy(t, q, u, p.data());
+    const double V = model.potential_energy(t, q, p.data());
+    if (k == 0) E0 = T + V;
+    table.column(cT).push_back(T);
+    table.column(cV).push_back(V);
+    table.column(cW).push_back(r.work_in[k]);
+    table.column(cD).push_back(r.dissipated[k]);
+    table.column(cI).push_back(r.impact_loss[k]);
+    table.column(cB).push_back(r.work_in[k] - r.dissipated[k] - r.impact_loss[k] - (T + V - E0));
+  }
+  return table;
+}
+
+std::string transition_log_csv(const Dynamics& model, const JointResult& r) {
+  const bool si = model.info().units == "SI";
+  const std::string tu = time_unit(model);
+  std::string s = "t [" + tu + "],coordinate,transition,reaction [" +
+                  std::string(si ? "SI" : "mN*mm or mN") + "],energy_lost [" + (si ? "J" : "nJ") +
+                  "],speed_before,bracket [" + tu + "],found_by_extremum,state_set\n";
+  for (const auto& tr : r.transitions) {
+    s += format_g(tr.t) + "," + model.coordinate_names()[static_cast<size_t>(tr.coordinate)] + "," +
+         tr.kind + "," + format_g(tr.reaction) + "," + format_g(tr.energy_lost) + "," +
+         format_g(tr.speed_before) + "," + format_g(tr.bracket) + "," +
+         (tr.found_by_extremum ? "1" : "0") + ",\"" + tr.state_set + "\"\n";
+  }
+  return s;
+}
+
+}  // namespace ossicle::runtime
