@@ -2,9 +2,11 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 namespace ossicle::runtime {
 namespace {
@@ -137,13 +139,17 @@ FrequencyResponse frequency_response(const Dynamics& model, const LinearSystem& 
   if (modal) {
     // First-order form x' = S x + e P, x = (X, X'): eigenvectors V, eigenvalues λ; then
     // y(ω) = Σ_k (c V_k)(V⁻¹e)_k / (iω − λ_k), 2n terms per output and frequency.
-    const Eigen::LLT<Eigen::MatrixXd> llt(sys.M);
+    // M by LU, not Cholesky: Cholesky reads one triangle only, and a printed M is
+    // symmetric only to its rounding (model 3: m_4,10 = 35.301, m_10,4 = 35.3007), so
+    // the modal sum would solve other equations than the direct solves (measured:
+    // 7e-6 apart, which made "auto" fall back to direct on every sweep of model 3).
+    const Eigen::PartialPivLU<Eigen::MatrixXd> mlu(sys.M);
     Eigen::MatrixXd S = Eigen::MatrixXd::Zero(2 * n, 2 * n);
     S.topRightCorner(n, n).setIdentity();
-    S.bottomLeftCorner(n, n) = -llt.solve(sys.K);
-    S.bottomRightCorner(n, n) = -llt.solve(sys.C);
+    S.bottomLeftCorner(n, n) = -mlu.solve(sys.K);
+    S.bottomRightCorner(n, n) = -mlu.solve(sys.C);
     Eigen::VectorXd e = Eigen::VectorXd::Zero(2 * n);
-    e.tail(n) = llt.solve(b);
+    e.tail(n) = mlu.solve(b);
     Eigen::EigenSolver<Eigen::MatrixXd> eig(S);
     if (eig.info() != Eigen::Success) {
       modal = false;
@@ -154,13 +160,52 @@ FrequencyResponse frequency_response(const Dynamics& model, const LinearSystem& 
       const Eigen::VectorXcd w = vlu.solve(e.cast<cd>());
       Eigen::MatrixXd Cx(no, 2 * n);
       Cx << Cq, Cu;
-      Eigen::MatrixXcd R = (Cx.cast<cd>() * V) * w.asDiagonal();  // residues, no × 2n
-      for (int j = 0; j < nf; ++j) {
-        const cd iw(0, 2 * pi * f_hz[j] * s);
-        for (int k = 0; k < no; ++k) {
-          cd y = 0;
-          for (int m = 0; m < 2 * n; ++m) y += R(k, m) / (iw - lambda(m));
-          r.H(k, j) = y;
+      const Eigen::MatrixXcd R = (Cx.cast<cd>() * V) * w.asDiagonal();  // residues, no × 2n
+      // S is real, so its eigenvalues come in conjugate pairs with conjugate residues
+      // (or are real, with real residues), and a pair sums to one real-coefficient term:
+      //   R/(iω − λ) + R̄/(iω − λ̄) = (a + iω b) / d(ω),  a = −2 Re(R λ̄), b = 2 Re R,
+      //   d(ω) = |λ|² − ω² − 2iω Re λ;   a real λ gives a = R, b = 0, d = iω − λ.
+      // With g_t = 1/d_t: Re y = A Re g − ω B Im g, Im y = A Im g + ω B Re g — half the
+      // work of the 2n-term complex sum, as one real product [A; B] [Re g, Im g] per
+      // block of frequencies (the block stays in cache). Measured on model 3 (26 outputs,
+      // 10,000 frequencies): 80 ms for the per-output complex divisions before.
+      std::vector<int> terms;  // one eigenvalue per term: real, or the pair's Im λ > 0
+      for (int m = 0; m < 2 * n; ++m)
+        if (lambda(m).imag() >= 0) terms.push_back(m);
+      const int nt = static_cast<int>(terms.size());
+      Eigen::MatrixXd AB(2 * no, nt);  // rows 0..no−1: a, rows no..2no−1: b
+      for (int t = 0; t < nt; ++t) {
+        const cd l = lambda(terms[static_cast<size_t>(t)]);
+        const auto res = R.col(terms[static_cast<size_t>(t)]);
+        if (l.imag() > 0) {
+          AB.col(t).head(no) = -2 * (res * std::conj(l)).real();
+          AB.col(t).tail(no) = 2 * res.real();
+        } else {
+          AB.col(t).head(no) = res.real();
+          AB.col(t).tail(no).setZero();
+        }
+      }
+      constexpr int block = 256;
+      Eigen::MatrixXd g = Eigen::MatrixXd::Zero(nt, 2 * block), P(2 * no, 2 * block);
+      for (int j0 = 0; j0 < nf; j0 += block) {
+        const int cols = std::min(block, nf - j0);
+        for (int c = 0; c < cols; ++c) {
+          const double omega = 2 * pi * f_hz[static_cast<size_t>(j0 + c)] * s;
+          for (int t = 0; t < nt; ++t) {
+            const cd l = lambda(terms[static_cast<size_t>(t)]);
+            // d = dr + i di, g = 1/d in real arithmetic (no std::complex division)
+            const double dr = l.imag() > 0 ? std::norm(l) - omega * omega : -l.real();
+            const double di = l.imag() > 0 ? -2 * omega * l.real() : omega;
+            const double inv = 1.0 / (dr * dr + di * di);
+            g(t, c) = dr * inv;
+            g(t, block + c) = -di * inv;
+          }
+        }
+        P.noalias() = AB * g;
+        for (int c = 0; c < cols; ++c) {
+          const double omega = 2 * pi * f_hz[static_cast<size_t>(j0 + c)] * s;
+          for (int k = 0; k < no; ++k)
+            r.H(k, j0 + c) = cd(P(k, c) - omega * P(no + k, block + c), P(k, block + c) + omega * P(no + k, c));
         }
       }
       // Check against direct solves at up to 16 frequencies spread over the grid.
