@@ -12,36 +12,12 @@
 #include "drive.hpp"
 #include "inputs.hpp"
 #include "joint.hpp"
+#include "numbers.hpp"
 #include "plot.hpp"
 
 namespace ossicle::runtime::cli {
 namespace {
 
-double parse_number(const std::string& text, const std::string& what) {
-  if (text == "inf") return std::numeric_limits<double>::infinity();
-  size_t used = 0;
-  double x = 0;
-  try {
-    x = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size())
-    throw std::invalid_argument(what + ": '" + text + "' is not a number");
-  return x;
-}
-
-std::vector<double> parse_values(const std::string& text, int n, const std::string& what) {
-  std::vector<double> v;
-  if (text.empty()) return v;
-  std::string item;
-  std::istringstream in(text);
-  while (std::getline(in, item, ',')) v.push_back(parse_number(item, what));
-  if (static_cast<int>(v.size()) != n)
-    throw std::invalid_argument(what + ": expected " + std::to_string(n) +
-                                " comma-separated values, got " + std::to_string(v.size()));
-  return v;
-}
 
 std::string plot_script(const Table& t, const Dynamics& model, const JointResult& r,
                         const std::vector<char>& shown, const std::vector<double>& threshold) {

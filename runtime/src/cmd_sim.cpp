@@ -5,33 +5,13 @@
 #include "cli.hpp"
 #include "drive.hpp"
 #include "inputs.hpp"
+#include "numbers.hpp"
 #include "plot.hpp"
 #include "transient.hpp"
 
 namespace ossicle::runtime::cli {
 namespace {
 
-std::vector<double> parse_list(const std::string& text, int n, const std::string& what) {
-  std::vector<double> v;
-  if (text.empty()) return v;
-  std::string item;
-  std::istringstream in(text);
-  while (std::getline(in, item, ',')) {
-    size_t used = 0;
-    double x = 0;
-    try {
-      x = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != item.size()) throw std::invalid_argument(what + ": '" + item + "' is not a number");
-    v.push_back(x);
-  }
-  if (static_cast<int>(v.size()) != n)
-    throw std::invalid_argument(what + ": expected " + std::to_string(n) + " comma-separated values, got " +
-                                std::to_string(v.size()));
-  return v;
-}
 
 std::string history_script(const Table& t, const Dynamics& model) {
   // pressure on top; below it the probes' displacements, or the first coordinates
@@ -90,8 +70,8 @@ void register_sim_command(CLI::App& app) {
     o.abs_tol = atol;
     o.rel_tol = rtol;
     o.method = method;
-    o.q0 = parse_list(q0, model.n(), "--q0");
-    o.u0 = parse_list(u0, model.n(), "--u0");
+    o.q0 = parse_values(q0, model.n(), "--q0");
+    o.u0 = parse_values(u0, model.n(), "--u0");
     o.progress = !oa.quiet;
     const TransientResult r = simulate(model, m.parameters.values, drive, o);
     const Table table = transient_table(model, m.parameters.values, drive, r);

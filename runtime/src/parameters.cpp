@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <toml++/toml.h>
 
+#include "numbers.hpp"
+
 namespace ossicle::runtime {
 namespace {
 
@@ -74,15 +76,12 @@ ParameterValues resolve_parameters(const Dynamics& model, const std::string& fil
     if (eq == std::string::npos || eq == 0)
       throw std::invalid_argument("'" + a + "': expected name=value");
     const std::string name = a.substr(0, eq), text = a.substr(eq + 1);
-    size_t used = 0;
     double x = 0;
     try {
-      x = std::stod(text, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != text.size())
+      x = parse_number(text, name);
+    } catch (const std::invalid_argument&) {
       throw std::invalid_argument("'" + a + "': " + name + " must be given a number");
+    }
     set("", name, x, "command line");
   }
   try {

@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <stdexcept>
@@ -110,6 +111,29 @@ PublishedDynamics::PublishedDynamics(const std::string& path, bool as_printed)
   read_matrix("M", M_);
   read_matrix("C", C_);
   read_matrix("K", K_);
+  // The printed matrices are symmetric only to their rounding (m4,10 = 35.301 against
+  // m10,4 = 35.3007 in model 3). Every analysis must see one matrix: a Cholesky factor
+  // reads one triangle, an LU solve both. So M — and, with the corrections, C and K —
+  // are replaced by their symmetric parts, and the description says by how much.
+  auto symmetrize = [&](std::vector<double>& A) {
+    double worst = 0;
+    for (int i = 0; i < N; ++i)
+      for (int j = i + 1; j < N; ++j) {
+        double& a = A[static_cast<size_t>(i * N + j)];
+        double& b = A[static_cast<size_t>(j * N + i)];
+        worst = std::max(worst, std::abs(a - b));
+        a = b = 0.5 * (a + b);
+      }
+    return worst;
+  };
+  char note[160];
+  const double dm = symmetrize(M_);
+  const double dc = as_printed ? 0.0 : symmetrize(C_);
+  const double dk = as_printed ? 0.0 : symmetrize(K_);
+  std::snprintf(note, sizeof note, "; symmetrized: largest printed asymmetry %.3g in M%s", dm,
+                as_printed ? "" : (", " + std::to_string(dc).substr(0, 6) + " in C, " +
+                                   std::to_string(dk).substr(0, 6) + " in K").c_str());
+  info_.description += note;
 
   parameter_names_ = {"Ad"};
   parameter_units_ = {"mm^2"};
@@ -162,8 +186,7 @@ PublishedDynamics::PublishedDynamics(const std::string& path, bool as_printed)
     add("footplate", "stapes footplate (from the q11 row of M)", w);
   }
   check_parameters(parameter_defaults_);
-  // The corrected tables are symmetric (check_tables.py); as-printed ones need not be,
-  // and the energies below then use their symmetric parts.
+  // (as printed, C and K may be unsymmetric: the energies then use their symmetric parts)
 }
 
 void PublishedDynamics::mass_matrix(double, const double*, const double*, double* M) const noexcept {

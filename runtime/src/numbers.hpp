@@ -1,0 +1,41 @@
+// Strict parsing of numbers as typed by a user: the whole text must be the number (no
+// trailing characters, no silent truncation of "1e-3x" to 1e-3).
+#pragma once
+
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace ossicle::runtime {
+
+// "inf" is accepted (an unbounded threshold); throws std::invalid_argument naming `what`
+inline double parse_number(const std::string& text, const std::string& what) {
+  if (text == "inf") return std::numeric_limits<double>::infinity();
+  size_t used = 0;
+  double x = 0;
+  try {
+    x = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size())
+    throw std::invalid_argument(what + ": '" + text + "' is not a number");
+  return x;
+}
+
+// n comma-separated numbers, or none for an empty text
+inline std::vector<double> parse_values(const std::string& text, int n, const std::string& what) {
+  std::vector<double> v;
+  if (text.empty()) return v;
+  std::string item;
+  std::istringstream in(text);
+  while (std::getline(in, item, ',')) v.push_back(parse_number(item, what));
+  if (static_cast<int>(v.size()) != n)
+    throw std::invalid_argument(what + ": expected " + std::to_string(n) +
+                                " comma-separated values, got " + std::to_string(v.size()));
+  return v;
+}
+
+}  // namespace ossicle::runtime
