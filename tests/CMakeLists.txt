@@ -90,3 +90,5 @@ add_generated_model(double_pendulum_composite MODEL ${PROJECT_SOURCE_DIR}/tests/
                     OUTPUT_DIR ${PROJECT_BINARY_DIR}/test_kernels)
 ossicle_runtime_test(test_state_set)
 target_link_libraries(test_state_set PRIVATE ossicle_model_double_pendulum_composite)
+# Static calibration of the incudo-malleal joint (issue 5; thesis 4.1.2): `ossicle calibrate`.
+ossicle_runtime_test(test_calibration)

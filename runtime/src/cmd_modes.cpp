@@ -99,7 +99,11 @@ void register_modes_command(CLI::App& app) {
       std::printf("\nUndamped modes\n  %4s %12s  %6s  %s\n", "mode", "f [Hz]", "share", "dominant coordinate");
       for (size_t k = 0; k < a.undamped.size(); ++k) {
         const auto& u = a.undamped[k];
-        std::printf("  %4zu %12.5g  %5.1f%%  %s\n", k + 1, u.f_hz, 100 * u.energy(u.dominant), u.label.c_str());
+        if (std::isnan(u.f_hz))  // a negative eigenvalue of K φ = ω² M φ: K is not positive definite
+          std::printf("  %4zu %12s  %5.1f%%  %s (w^2 = %.3g: unstable)\n", k + 1, "-", 100 * u.energy(u.dominant),
+                      u.label.c_str(), u.omega2);
+        else
+          std::printf("  %4zu %12.5g  %5.1f%%  %s\n", k + 1, u.f_hz, 100 * u.energy(u.dominant), u.label.c_str());
       }
       std::printf("\nDamped modes\n  %4s %12s %12s %10s  %s\n", "mode", "f_d [Hz]", "f_n [Hz]", "zeta", "dominant coordinate");
       for (size_t k = 0; k < a.damped.size(); ++k) {

@@ -1,0 +1,205 @@
+// `ossicle calibrate MODEL --loads FILE.csv`: the static calibration of the incudo-malleal
+// joint from load–deflection data (thesis §4.1.2, Cancura 1980; calibration.hpp): the
+// rupture moment M_o from the rupture load with the joint locked, then the joint
+// stiffness κ that reproduces each measured deflection with the joint open.
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "calibration.hpp"
+#include "cli.hpp"
+#include "numbers.hpp"
+#include "plot.hpp"
+
+namespace ossicle::runtime::cli {
+namespace {
+
+std::vector<std::string> names(const std::string& text) {
+  std::vector<std::string> v;
+  if (text == "none") return v;
+  std::string item;
+  std::istringstream in(text);
+  while (std::getline(in, item, ','))
+    if (!item.empty()) v.push_back(item);
+  return v;
+}
+
+// the model's own joint parameter: "kappa9" (generated) or "kappa_z9" (published)
+double parameter(const Dynamics& model, const std::vector<double>& p, const std::string& prefix,
+                 const std::string& joint) {
+  for (const std::string& name : {prefix + joint.substr(1), prefix + "_" + joint})
+    for (int j = 0; j < model.n_parameters(); ++j)
+      if (model.parameter_names()[static_cast<size_t>(j)] == name) return p[static_cast<size_t>(j)];
+  return std::nan("");
+}
+
+nlohmann::json by_coordinate(const Dynamics& model, const Eigen::VectorXd& v) {
+  nlohmann::json j = nlohmann::json::object();
+  for (int i = 0; i < model.n(); ++i) j[model.coordinate_names()[static_cast<size_t>(i)]] = v(i);
+  return j;
+}
+
+}  // namespace
+
+void register_calibrate_command(CLI::App& app) {
+  static ModelArguments ma;
+  static OutputArguments oa;
+  static std::string loads, removed = "z1,z2,z3", joint = "z9", before = "z8,z9,z10", after = "z8,z10",
+                            points = "B4,A6", generalized;
+  auto* cmd = app.add_subcommand("calibrate",
+                                 "static calibration of the incudo-malleal joint from load-deflection "
+                                 "data: rupture moment M_o and joint stiffness kappa (thesis 4.1.2)");
+  add_model_arguments(*cmd, ma);
+  add_output_arguments(*cmd, oa);
+  cmd->add_option("--loads", loads,
+                  "CSV: header 'load [mN],TARGET [UNIT]' (TARGET a coordinate, e.g. z9 [rad], or a "
+                  "point's displacement along n1, e.g. B4 [mm]); first row the rupture load, then "
+                  "deflections with the joint open")
+      ->required();
+  cmd->add_option("--removed", removed, "coordinates locked throughout (the eardrum)")
+      ->capture_default_str();
+  cmd->add_option("--joint", joint, "the coordinate that opens")->capture_default_str();
+  cmd->add_option("--locked-before", before,
+                  "locked before rupture (the thesis's mask [1,1,1,1,1,0,0,1] over z4..z11 is z9,z10: singular K0 with this model 3, see calibration.hpp)")
+      ->capture_default_str();
+  cmd->add_option("--locked-after", after, "locked after rupture ('none': all free)")
+      ->capture_default_str();
+  cmd->add_option("--load-points", points, "points loaded with |F| n1")->capture_default_str();
+  cmd->add_option("--generalized-load", generalized,
+                  "generalized forces per mN of |F|, NAME=VALUE,... (models without points: "
+                  "the published equations)");
+  cmd->callback([] {
+    auto m = open(ma, oa.quiet);
+    const Dynamics& model = *m.model;
+    const auto& p = m.parameters.values;
+    CalibrationOptions o;
+    o.removed = names(removed), o.joint = joint, o.locked_before = names(before),
+    o.locked_after = names(after), o.load_points = names(points);
+    if (!generalized.empty()) {
+      o.generalized_load.assign(static_cast<size_t>(model.n()), 0.0);
+      for (const auto& item : names(generalized)) {
+        const auto eq = item.find('=');
+        if (eq == std::string::npos)
+          throw std::invalid_argument("--generalized-load '" + item + "': expected NAME=VALUE");
+        bool found = false;
+        for (int i = 0; i < model.n(); ++i)
+          if (model.coordinate_names()[static_cast<size_t>(i)] == item.substr(0, eq))
+            o.generalized_load[static_cast<size_t>(i)] =
+                parse_number(item.substr(eq + 1), "--generalized-load " + item.substr(0, eq)),
+            found = true;
+        if (!found)
+          throw std::invalid_argument("--generalized-load: no coordinate '" + item.substr(0, eq) + "'");
+      }
+    }
+    const LoadDeflection data = read_load_deflection(loads);
+    const StaticCalibration cal(model, p, o);
+    const Eigen::VectorXd row = cal.measurement_row(data.target);
+    const int j9 = cal.joint();
+    const double F0 = data.load.front();
+    const LockedStatics z0 = cal.locked(F0);
+    const double Mo = std::abs(z0.R(j9));
+
+    Table table;
+    const int c_load = table.add_column({"load", "mN", "|F|, applied along n1 at the load points"});
+    const int c_meas = table.add_column({"measured", data.unit, data.target + " measured (" + data.source + ")"});
+    const int c_kappa = table.add_column({"kappa", "mN*mm/rad", "joint stiffness reproducing this row (NaN: the rupture row)"});
+    const int c_model = table.add_column({"model", data.unit, data.target + " of the model with the kappa of the first open row"});
+    const int c_z9 = table.add_column({joint, model.coordinate_units()[static_cast<size_t>(j9)], "the joint angle"});
+    std::vector<KappaFit> fits;
+    for (size_t k = 1; k < data.load.size(); ++k)
+      fits.push_back(cal.fit_kappa(data.load[k], data.deflection[k], Mo, row));
+    const double kappa = fits.front().kappa;
+    auto model_at = [&](double F, double& z9) {
+      if (F <= F0) {
+        z9 = 0;
+        return row.dot(cal.locked(F).z);
+      }
+      const OpenStatics s = cal.opened(F, kappa, Mo);
+      z9 = s.z(j9);
+      return row.dot(s.z);
+    };
+    for (size_t k = 0; k < data.load.size(); ++k) {
+      double z9 = 0;
+      table.column(c_load).push_back(data.load[k]);
+      table.column(c_meas).push_back(data.deflection[k]);
+      table.column(c_kappa).push_back(k == 0 ? std::nan("") : fits[k - 1].kappa);
+      table.column(c_model).push_back(model_at(data.load[k], z9));
+      table.column(c_z9).push_back(z9);
+    }
+    // the curve for the plot: the model with the calibrated joint, and the data
+    Table curve;
+    curve.add_column({"load", "mN", ""});
+    curve.add_column({"model", data.unit, ""});
+    curve.add_column({"measured", data.unit, ""});
+    const double top = 1.25 * data.load.back();
+    for (int k = 0; k <= 200; ++k) {
+      double z9 = 0;
+      const double F = top * k / 200.0;
+      curve.column(0).push_back(F), curve.column(1).push_back(model_at(F, z9)),
+          curve.column(2).push_back(std::nan(""));
+    }
+    for (size_t k = 0; k < data.load.size(); ++k)
+      curve.column(0).push_back(data.load[k]), curve.column(1).push_back(std::nan("")),
+          curve.column(2).push_back(data.deflection[k]);
+
+    if (!oa.quiet) {
+      std::printf("%s: static calibration (thesis 4.1.2) from %s, target %s [%s]\n",
+                  model.info().name.c_str(), data.source.c_str(), data.target.c_str(), data.unit.c_str());
+      std::printf("  joint terms out of K: ");
+      for (const auto& s : cal.zeroed_parameters()) std::printf("%s ", s.c_str());
+      std::printf("(model's own: kappa %.6g, Mo %.6g)\n", parameter(model, p, "kappa", joint),
+                  parameter(model, p, "Mo", joint));
+      std::printf("  k_%s = %.6g, generalized load on %s per mN %.6g; reference residual %.2g\n",
+                  joint.c_str(), cal.stiffness()(j9, j9), joint.c_str(), cal.load_vector()(j9),
+                  cal.reference_residual());
+      std::printf("  rupture: |F0| = %.6g mN  ->  M_%s = %.8g mN*mm  (M_o = %.8g)\n", F0, joint.c_str(),
+                  z0.R(j9), Mo);
+      for (const auto& f : fits)
+        std::printf("  open:    |F1| = %.6g mN, %s = %.6g  ->  kappa = %.10g mN*mm/rad (%s = %.6g, %d "
+                    "iterations)\n",
+                    f.load, data.target.c_str(), f.measured, f.kappa, joint.c_str(), f.z9, f.iterations);
+    }
+    ResultSet results(oa.out_dir, stem_for(model, "calibrate"));
+    results.add(".csv", table.csv());
+    results.add(".curve.csv", curve.csv());
+    nlohmann::json meta = metadata(model, p, m.parameters.sources,
+                                   "static calibration of the incudo-malleal joint (thesis 4.1.2)",
+                                   command_line);
+    meta["data"] = {{"file", data.source}, {"target", data.target}, {"unit", data.unit},
+                    {"rows", data.load.size()}};
+    meta["removed"] = o.removed;
+    meta["joint"] = joint;
+    meta["locked_before"] = o.locked_before;
+    meta["locked_after"] = o.locked_after;
+    meta["load"] = o.generalized_load.empty()
+                       ? nlohmann::json{{"points", o.load_points}, {"direction", "n1"}}
+                       : nlohmann::json{{"generalized_per_mN", o.generalized_load}};
+    meta["zeroed_parameters"] = cal.zeroed_parameters();
+    meta["load_vector_per_mN"] = by_coordinate(model, cal.load_vector());
+    meta["rupture"] = {{"load_mN", F0},
+                       {"z0", by_coordinate(model, z0.z)},
+                       {"reactions", by_coordinate(model, z0.R)},
+                       {"M_o_mN_mm", Mo}};
+    nlohmann::json fj = nlohmann::json::array();
+    for (const auto& f : fits)
+      fj.push_back({{"load_mN", f.load}, {"measured", f.measured}, {"kappa", f.kappa},
+                    {"achieved", f.achieved}, {"z9", f.z9}, {"iterations", f.iterations},
+                    {"bracket", {f.bracket_lo, f.bracket_hi}}});
+    meta["fits"] = fj;
+    meta["method"] = "K0 z0 = F0 (joint locked), M_o = |K_9f z0_f - F0_9|; then k99 + kappa, "
+                     "F9 - sign(z9) M_o, kappa by TOMS 748 (Boost.Math)";
+    meta["columns"] = table.describe_columns();
+    results.add(".json", meta.dump(2) + "\n");
+    if (!oa.no_plot)
+      render_plot(results, "", curve.csv(),
+                  "set title " + gnuplot_quoted("Static calibration of " + model.info().name +
+                                                " (thesis 4.1.2)") +
+                      "\nset grid\nset datafile missing NaN\nset key left top\nset xlabel 'load |F| [mN]'\n"
+                      "set ylabel " + gnuplot_quoted(data.target + " [" + data.unit + "]") +
+                      "\nplot DATA using 1:2 with lines lw 2 title 'model, calibrated', DATA using 1:3 "
+                      "with points pt 7 ps 1.5 title 'data'\n");
+    report_written(results.commit(), oa.quiet);
+  });
+}
+
+}  // namespace ossicle::runtime::cli
