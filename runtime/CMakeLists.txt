@@ -43,7 +43,7 @@ target_compile_definitions(ossicle_builtin_models PRIVATE OSSICLE_DATA_DIR="${PR
 target_link_libraries(ossicle_builtin_models PUBLIC ossicle_runtime ${builtin_libs})
 
 add_executable(ossicle src/main.cpp src/cmd_info.cpp src/cmd_modes.cpp src/cmd_freq.cpp
-                       src/cmd_sim.cpp src/cmd_linearity.cpp src/cli.cpp src/cmd_joint.cpp
+                       src/cmd_sim.cpp src/cmd_linearity.cpp src/cli.cpp src/cmd_joint.cpp src/cmd_map.cpp
                        src/cmd_calibrate.cpp)
 target_link_libraries(ossicle PRIVATE ossicle_builtin_models CLI11::CLI11)
 ossicle_warnings(ossicle)

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   cli::register_sim_command(app);
   cli::register_linearity_command(app);
   cli::register_joint_command(app);
+  cli::register_map_command(app);
   cli::register_calibrate_command(app);
   try {
     app.parse(argc, argv);

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "../support.hpp"
 #include "registry.hpp"
@@ -115,6 +116,24 @@ TEST(Program, EquationsCompareGeneratedWithPublished) {
   const Outcome r = run("equations model_2 --compare published:model_2 --tolerance 0.5", dir);
   EXPECT_EQ(r.status, 0) << r.err << r.out.substr(0, 2000);
   EXPECT_NE(r.out.find("# M: largest relative difference"), std::string::npos);
+}
+
+// Paper 3's map on a two-cell grid: at 1 kHz model 3's joint stays shut at 100 dB and
+// opens in pitch (z9) at 110 dB (the joint's first opening is near 105.7 dB there).
+TEST(Program, TheJointMapOpensInPitchAboveTheThreshold) {
+  TempDir dir;
+  const std::string out = (dir.path() / "r").string();
+  const Outcome r = run("map model_3 --from 1000 --to 1000 --points 1 --levels 100:110:10 --periods 10 --min-duration 5ms "
+                        "--threads 2 --no-plot -q --out " + ShellQuoted(out), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string csv = ReadFile(out + "/middle_ear_model_3.map.csv");
+  std::istringstream in(csv);
+  std::string header, low, high;
+  std::getline(in, header);
+  std::getline(in, low);
+  std::getline(in, high);
+  EXPECT_EQ(low.rfind("1000,100,0,0,", 0), 0u) << low;
+  EXPECT_EQ(high.rfind("1000,110,1,9,", 0), 0u) << high;  // z9 is the ninth coordinate
 }
 
 TEST(UserModels, AreCompiledOnceAndThenLoadedFromTheCache) {
