@@ -19,22 +19,7 @@
 #include "state_set.hpp"
 #include "transient.hpp"
 
-#if !defined(__SANITIZE_ADDRESS__) && !defined(__has_feature)
-#define OSSICLE_COUNT_MALLOC 1
-#elif defined(__has_feature)
-#if !__has_feature(address_sanitizer)
-#define OSSICLE_COUNT_MALLOC 1
-#endif
-#endif
-
-#ifdef OSSICLE_COUNT_MALLOC
-extern "C" void* __libc_malloc(size_t);
-static long malloc_count = 0;
-extern "C" void* malloc(size_t size) {
-  ++malloc_count;
-  return __libc_malloc(size);
-}
-#endif
+#include "malloc_count.hpp"
 
 extern "C" const ossicle_model* ossicle_model_double_pendulum_composite(void);
 

@@ -12,23 +12,7 @@
 #include "state_space.hpp"
 #include "transient.hpp"
 
-#if !defined(__SANITIZE_ADDRESS__) && !defined(__has_feature)
-#define OSSICLE_COUNT_MALLOC 1
-#elif defined(__has_feature)
-#if !__has_feature(address_sanitizer)
-#define OSSICLE_COUNT_MALLOC 1
-#endif
-#endif
-
-#ifdef OSSICLE_COUNT_MALLOC
-// Every malloc of the process is counted (operator new and Eigen both end here).
-extern "C" void* __libc_malloc(size_t);
-static long malloc_count = 0;
-extern "C" void* malloc(size_t size) {
-  ++malloc_count;
-  return __libc_malloc(size);
-}
-#endif
+#include "malloc_count.hpp"
 
 namespace {
 using namespace ossicle::runtime;
