@@ -106,7 +106,8 @@ void ResultSet::add_rendered(const std::string& temporary, const std::string& su
 
 const std::string& ResultSet::scratch() {
   if (scratch_.empty()) {
-    std::string tmpl = (fs::temp_directory_path() / "ossicle-plot-XXXXXX").string();
+    // mkdtemp's template: the name, then six characters it replaces
+    std::string tmpl = (fs::temp_directory_path() / ("ossicle-plot-" + std::string(6, 'X'))).string();
     if (!::mkdtemp(tmpl.data())) throw std::runtime_error("cannot create a scratch directory");
     scratch_ = tmpl;
   }
