@@ -21,6 +21,23 @@ void add_model_arguments(CLI::App& app, ModelArguments& a) {
   app.add_option("--cache", a.cache_dir, "where compiled user models are kept (default: ~/.cache/ossicle)");
 }
 
+void add_input_arguments(CLI::App& app, InputArguments& a) {
+  auto* input = app.add_option_group("input", "the sound pressure at the eardrum (at most one; none: free motion)");
+  input->add_option("--tone", a.tone, "pure tone FREQ@LEVEL, e.g. 1000Hz@100dB or 1kHz@2Pa (dB: SPL re 20 uPa rms)");
+  input->add_option("--burst", a.burst, "tone burst FREQ@LEVEL:DURATION[:RAMP], raised-cosine ramps, e.g. 1kHz@100dB:5ms:1ms");
+  input->add_option("--click", a.click, "rectangular click AMPLITUDE[:WIDTH], e.g. 1Pa:0.1ms");
+  input->add_option("--waveform", a.waveform, "CSV file: time [ms], pressure [Pa]");
+  input->require_option(0, 1);
+}
+
+std::unique_ptr<Pressure> make_pressure(const InputArguments& a) {
+  if (!a.tone.empty()) return make_tone(a.tone);
+  if (!a.burst.empty()) return make_burst(a.burst);
+  if (!a.click.empty()) return make_click(a.click);
+  if (!a.waveform.empty()) return make_waveform(a.waveform);
+  return nullptr;
+}
+
 void add_output_arguments(CLI::App& app, OutputArguments& a) {
   app.add_option("--out", a.out_dir, "directory for the results (CSV, JSON, plots)")->capture_default_str();
   app.add_flag("--no-plot", a.no_plot, "write no plots");
@@ -36,6 +53,14 @@ OpenedModel open(const ModelArguments& a, bool quiet) {
   m.model = open_model(a.model, o);
   m.parameters = resolve_parameters(*m.model, a.parameter_file, a.assignments);
   return m;
+}
+
+OpenedModel open_beside(const ModelArguments& a, const std::string& spec, bool quiet) {
+  ModelArguments b = a;
+  b.model = spec;
+  b.assignments.clear();
+  b.parameter_file.clear();
+  return open(b, quiet);
 }
 
 void report_written(const std::vector<std::string>& paths, bool quiet) {

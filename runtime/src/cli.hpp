@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "dynamics.hpp"
+#include "inputs.hpp"
 #include "output.hpp"
 #include "parameters.hpp"
 
@@ -28,7 +29,15 @@ struct OutputArguments {
   bool quiet = false;
 };
 
+// The sound pressure at the eardrum: at most one of these (none: free motion).
+struct InputArguments {
+  std::string tone, burst, click, waveform;
+};
+
 void add_model_arguments(CLI::App& app, ModelArguments& a);
+void add_input_arguments(CLI::App& app, InputArguments& a);
+// the pressure the input arguments ask for, or null
+std::unique_ptr<Pressure> make_pressure(const InputArguments& a);
 void add_output_arguments(CLI::App& app, OutputArguments& a);
 
 struct OpenedModel {
@@ -36,6 +45,9 @@ struct OpenedModel {
   ParameterValues parameters;
 };
 OpenedModel open(const ModelArguments& a, bool quiet);
+// a second model (--compare) opened like the first but at its own defaults: the
+// parameter overrides belong to the first
+OpenedModel open_beside(const ModelArguments& a, const std::string& spec, bool quiet);
 
 // the command line as typed, for the metadata
 extern std::string command_line;

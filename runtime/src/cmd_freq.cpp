@@ -112,11 +112,7 @@ void register_freq_command(CLI::App& app) {
     ParameterValues second_parameters;
     FrequencyResponse r2;
     if (!other.empty()) {
-      ModelArguments mb = ma;
-      mb.model = other;
-      mb.assignments.clear();
-      mb.parameter_file.clear();
-      auto b = open(mb, oa.quiet);
+      auto b = open_beside(ma, other, oa.quiet);
       second = std::move(b.model);
       second_parameters = b.parameters;
       const Drive d2 = make_drive(*second, silence.get(), "");

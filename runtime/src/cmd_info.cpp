@@ -118,11 +118,7 @@ void register_info_commands(CLI::App& app) {
       print_equations(*m.model, sys);
       return;
     }
-    ModelArguments mb = ma;
-    mb.model = other;
-    mb.assignments.clear();
-    mb.parameter_file.clear();
-    auto b = open(mb, false);
+    auto b = open_beside(ma, other, false);
     const LinearSystem sb = linear_system(*b.model, b.parameters.values);
     if (compare(*m.model, sys, *b.model, sb, tolerance) > 0) throw CLI::RuntimeError(3);
   });

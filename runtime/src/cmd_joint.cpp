@@ -61,8 +61,9 @@ std::string plot_script(const Table& t, const Dynamics& model, const JointResult
 
 void register_joint_command(CLI::App& app) {
   static ModelArguments ma;
+  static InputArguments ia;
   static OutputArguments oa;
-  static std::string locked, state_set, lock_values, tone, burst, click, waveform, duration, step,
+  static std::string locked, state_set, lock_values, duration, step,
       q0, u0, drive_input, dwell, max_step;
   static std::vector<std::string> thresholds, lockable;
   static double atol = 1e-9, rtol = 1e-9, hold = 1.0, event_tol = 1e-12;
@@ -91,13 +92,7 @@ void register_joint_command(CLI::App& app) {
                   "value (repeatable)");
   cmd->add_option("--lock-values", lock_values,
                   "lock values of all coordinates, comma-separated (default: reference)");
-  auto* input = cmd->add_option_group(
-      "input", "the sound pressure at the eardrum (at most one; none: free motion)");
-  input->add_option("--tone", tone, "pure tone FREQ@LEVEL, e.g. 1000Hz@120dB");
-  input->add_option("--burst", burst, "tone burst FREQ@LEVEL:DURATION[:RAMP]");
-  input->add_option("--click", click, "rectangular click AMPLITUDE[:WIDTH]");
-  input->add_option("--waveform", waveform, "CSV file: time [ms], pressure [Pa]");
-  input->require_option(0, 1);
+  add_input_arguments(*cmd, ia);
   cmd->add_option("--for", duration, "duration, e.g. 20ms")->required();
   cmd->add_option("--dt", step, "output step (default: duration/1000)");
   cmd->add_option("--atol", atol, "absolute tolerance")->capture_default_str();
@@ -132,15 +127,7 @@ void register_joint_command(CLI::App& app) {
     const auto& p = m.parameters.values;
     const int n = model.n();
     const double s = seconds_per_time_unit(model);
-    std::unique_ptr<Pressure> pressure;
-    if (!tone.empty())
-      pressure = make_tone(tone);
-    else if (!burst.empty())
-      pressure = make_burst(burst);
-    else if (!click.empty())
-      pressure = make_click(click);
-    else if (!waveform.empty())
-      pressure = make_waveform(waveform);
+    const std::unique_ptr<Pressure> pressure = make_pressure(ia);
     const Drive drive = make_drive(model, pressure.get(), drive_input);
 
     JointOptions o;

@@ -81,11 +81,7 @@ void register_modes_command(CLI::App& app) {
     ModalAnalysis b;
     ParameterValues second_parameters;
     if (!other.empty()) {
-      ModelArguments mb = ma;
-      mb.model = other;
-      mb.assignments.clear();
-      mb.parameter_file.clear();
-      auto o = open(mb, oa.quiet);
+      auto o = open_beside(ma, other, oa.quiet);
       second = std::move(o.model);
       second_parameters = o.parameters;
       b = modal_analysis(*second, linear_system(*second, second_parameters.values));

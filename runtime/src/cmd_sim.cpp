@@ -34,17 +34,13 @@ std::string history_script(const Table& t, const Dynamics& model) {
 void register_sim_command(CLI::App& app) {
   static ModelArguments ma;
   static OutputArguments oa;
-  static std::string tone, burst, click, waveform, duration = "", step = "", method = "dopri5", q0, u0, drive_input;
+  static InputArguments ia;
+  static std::string duration = "", step = "", method = "dopri5", q0, u0, drive_input;
   static double atol = 1e-9, rtol = 1e-9;
   auto* cmd = app.add_subcommand("sim", "transient response (Boost.Odeint; Dormand-Prince at 1e-9 as in the thesis)");
   add_model_arguments(*cmd, ma);
   add_output_arguments(*cmd, oa);
-  auto* input = cmd->add_option_group("input", "the sound pressure at the eardrum (at most one; none: free motion)");
-  input->add_option("--tone", tone, "pure tone FREQ@LEVEL, e.g. 1000Hz@100dB or 1kHz@2Pa (dB: SPL re 20 uPa rms)");
-  input->add_option("--burst", burst, "tone burst FREQ@LEVEL:DURATION[:RAMP], raised-cosine ramps, e.g. 1kHz@100dB:5ms:1ms");
-  input->add_option("--click", click, "rectangular click AMPLITUDE[:WIDTH], e.g. 1Pa:0.1ms");
-  input->add_option("--waveform", waveform, "CSV file: time [ms], pressure [Pa]");
-  input->require_option(0, 1);
+  add_input_arguments(*cmd, ia);
   cmd->add_option("--for", duration, "duration, e.g. 50ms")->required();
   cmd->add_option("--dt", step, "output step, e.g. 0.01ms (default: duration/1000)");
   cmd->add_option("--method", method, "dopri5 (default) or rosenbrock4 (stiff)")->capture_default_str();
@@ -56,11 +52,7 @@ void register_sim_command(CLI::App& app) {
   cmd->callback([] {
     auto m = open(ma, oa.quiet);
     const Dynamics& model = *m.model;
-    std::unique_ptr<Pressure> pressure;
-    if (!tone.empty()) pressure = make_tone(tone);
-    else if (!burst.empty()) pressure = make_burst(burst);
-    else if (!click.empty()) pressure = make_click(click);
-    else if (!waveform.empty()) pressure = make_waveform(waveform);
+    const std::unique_ptr<Pressure> pressure = make_pressure(ia);
     const Drive drive = make_drive(model, pressure.get(), drive_input);
     const double s = seconds_per_time_unit(model);
     TransientOptions o;
