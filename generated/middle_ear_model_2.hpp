@@ -121,6 +121,12 @@ void residual_jacobian(double t, const double* q, const double* u, const double*
 void mass_properties(const double* p, double* out) noexcept;
 // each spring's stiffness, then each damper's damping (NaN: not from p alone)
 void element_coefficients(const double* p, double* out) noexcept;
+// each body's direction cosines, v^N = C v^body, row-major: 9·n_bodies
+void body_orientations(double t, const double* q, const double* p, double* out) noexcept;
+// each point's acceleration in N, on N, at a = u': 3·n_points
+void point_accelerations(double t, const double* q, const double* u, const double* a, const double* p, double* out) noexcept;
+// each body's angular acceleration, on N, at a = u': 3·n_bodies
+void body_angular_accelerations(double t, const double* q, const double* u, const double* a, const double* p, double* out) noexcept;
 
 // The model's table for the runtime (also as the C symbol ossicle_model_middle_ear_model_2).
 const ossicle_model& model() noexcept;

@@ -616,6 +616,105 @@ void element_coefficients([[maybe_unused]] const double* p, [[maybe_unused]] dou
   out[13] = p[46];
 }
 
+OSSICLE_COLD void body_orientations([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept {
+  out[0] = 1.0;
+  out[1] = 0.0;
+  out[2] = 0.0;
+  out[3] = 0.0;
+  out[4] = 1.0;
+  out[5] = 0.0;
+  out[6] = 0.0;
+  out[7] = 0.0;
+  out[8] = 1.0;
+  out[9] = 1.0;
+  out[10] = 0.0;
+  out[11] = 0.0;
+  out[12] = 0.0;
+  out[13] = 1.0;
+  out[14] = 0.0;
+  out[15] = 0.0;
+  out[16] = 0.0;
+  out[17] = 1.0;
+  out[18] = 1.0;
+  out[19] = 0.0;
+  out[20] = 0.0;
+  out[21] = 0.0;
+  out[22] = 1.0;
+  out[23] = 0.0;
+  out[24] = 0.0;
+  out[25] = 0.0;
+  out[26] = 1.0;
+}
+
+OSSICLE_COLD void point_accelerations([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* a, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept {
+  out[0] = 0.0;
+  out[1] = 0.0;
+  out[2] = 0.0;
+  out[3] = a[0];
+  out[4] = 0.0;
+  out[5] = 0.0;
+  out[6] = a[1];
+  out[7] = 0.0;
+  out[8] = 0.0;
+  out[9] = a[2];
+  out[10] = 0.0;
+  out[11] = 0.0;
+  out[12] = a[3];
+  out[13] = 0.0;
+  out[14] = 0.0;
+  out[15] = a[3];
+  out[16] = 0.0;
+  out[17] = 0.0;
+  out[18] = a[3];
+  out[19] = 0.0;
+  out[20] = 0.0;
+  out[21] = a[3];
+  out[22] = 0.0;
+  out[23] = 0.0;
+  out[24] = a[3];
+  out[25] = 0.0;
+  out[26] = 0.0;
+  out[27] = a[3];
+  out[28] = 0.0;
+  out[29] = 0.0;
+  out[30] = a[3];
+  out[31] = 0.0;
+  out[32] = 0.0;
+  out[33] = a[3];
+  out[34] = 0.0;
+  out[35] = 0.0;
+  out[36] = a[3];
+  out[37] = 0.0;
+  out[38] = 0.0;
+  out[39] = 0.0;
+  out[40] = 0.0;
+  out[41] = 0.0;
+  out[42] = a[4];
+  out[43] = 0.0;
+  out[44] = 0.0;
+  out[45] = a[4];
+  out[46] = 0.0;
+  out[47] = 0.0;
+  out[48] = a[4];
+  out[49] = 0.0;
+  out[50] = 0.0;
+  out[51] = 0.0;
+  out[52] = 0.0;
+  out[53] = 0.0;
+}
+
+OSSICLE_COLD void body_angular_accelerations([[maybe_unused]] double t, [[maybe_unused]] const double* q, [[maybe_unused]] const double* u, [[maybe_unused]] const double* a, [[maybe_unused]] const double* p, [[maybe_unused]] double* out) noexcept {
+  out[0] = 0.0;
+  out[1] = 0.0;
+  out[2] = 0.0;
+  out[3] = 0.0;
+  out[4] = 0.0;
+  out[5] = 0.0;
+  out[6] = 0.0;
+  out[7] = 0.0;
+  out[8] = 0.0;
+}
+
 }  // namespace ossicle::models::middle_ear_model_2d
 
 namespace {
@@ -660,6 +759,9 @@ const ossicle_model table = {
     ossicle::models::middle_ear_model_2d::residual_jacobian,
     ossicle::models::middle_ear_model_2d::mass_properties,
     ossicle::models::middle_ear_model_2d::element_coefficients,
+    ossicle::models::middle_ear_model_2d::body_orientations,
+    ossicle::models::middle_ear_model_2d::point_accelerations,
+    ossicle::models::middle_ear_model_2d::body_angular_accelerations,
 };
 }  // namespace
 

@@ -427,7 +427,9 @@ std::string list(const std::vector<T>& v, F f) {
 
 namespace {
 
-enum Arg : unsigned { T = 1, Q = 2, U = 4, P = 8, IN = 16, A = 32 };
+// A_FIRST puts the accelerations a right after the speeds (the order of the version-4
+// kinematics kernels, state then its derivative) instead of last (residual_jacobian).
+enum Arg : unsigned { T = 1, Q = 2, U = 4, P = 8, IN = 16, A = 32, A_FIRST = 64 };
 
 struct Kernel {
   std::string name;
@@ -444,9 +446,10 @@ std::string signature(const std::string& ret, const std::string& name, unsigned 
   if (args & T) a.push_back("[[maybe_unused]] double t");
   if (args & Q) a.push_back("[[maybe_unused]] const double* q");
   if (args & U) a.push_back("[[maybe_unused]] const double* u");
+  if ((args & A) && (args & A_FIRST)) a.push_back("[[maybe_unused]] const double* a");
   if (args & P) a.push_back("[[maybe_unused]] const double* p");
   if (args & IN) a.push_back("[[maybe_unused]] const double* in");
-  if (args & A) a.push_back("[[maybe_unused]] const double* a");
+  if ((args & A) && !(args & A_FIRST)) a.push_back("[[maybe_unused]] const double* a");
   for (const auto& o : outs) a.push_back("[[maybe_unused]] double* " + o);
   std::string s = ret + " " + name + "(";
   for (std::size_t i = 0; i < a.size(); ++i) s += (i ? ", " : "") + a[i];
@@ -546,6 +549,22 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
   kernels.push_back({"point_positions", T | Q | P, array("out", positions)});
   kernels.push_back({"point_velocities", T | Q | U | P, array("out", velocities)});
   kernels.push_back({"body_angular_velocities", T | Q | U | P, array("out", omegas)});
+  // ABI version 4: the bodies' orientations and the accelerations (screws, paper 2). The
+  // accelerations are d/dt of the N-components above (q' = u, u' = a); called per output
+  // sample, never inside an integrator, so compiled cold.
+  std::vector<ex> orientations, accelerations, alphas;
+  for (const Body& b : sys.bodies) {
+    const Mat3& C = k.dcm(0, sys.frames[static_cast<std::size_t>(b.frame)].orientation);
+    orientations.insert(orientations.end(), C.begin(), C.end());
+  }
+  for (std::size_t i = 0; i < velocities.size(); i += 3) {
+    const Vec3 an = k.dt(Vec3{velocities[i], velocities[i + 1], velocities[i + 2]});
+    accelerations.insert(accelerations.end(), an.begin(), an.end());
+  }
+  for (std::size_t i = 0; i < omegas.size(); i += 3) {
+    const Vec3 al = k.dt(Vec3{omegas[i], omegas[i + 1], omegas[i + 2]});
+    alphas.insert(alphas.end(), al.begin(), al.end());
+  }
   std::vector<ex> dependent;
   for (const int c : d.elimination().dependent)
     dependent.push_back(program.define(d.elimination().values.at(sys.coordinates[static_cast<std::size_t>(c)].q)));
@@ -578,6 +597,11 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
                                                                    : ex(not_a_number()));
     kernels.push_back({"element_coefficients", P, array("out", coefficients)});
   }
+  kernels.push_back({"body_orientations", T | Q | P, array("out", orientations), false, {"out"}, true});
+  kernels.push_back({"point_accelerations", T | Q | U | A | A_FIRST | P, array("out", accelerations),
+                     false, {"out"}, true});
+  kernels.push_back({"body_angular_accelerations", T | Q | U | A | A_FIRST | P, array("out", alphas),
+                     false, {"out"}, true});
 
   // the symbols each argument stands for
   std::vector<std::pair<ex, std::string>> args;
@@ -700,6 +724,8 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
   entry("residual_jacobian", with_jacobian);
   entry("mass_properties", true);
   entry("element_coefficients", true);
+  for (const char* v4 : {"body_orientations", "point_accelerations", "body_angular_accelerations"})
+    entry(v4, true);
   src << "};\n}  // namespace\n\n"
       << "const ossicle_model& " << ns << "model() noexcept { return table; }\n"
       << "extern \"C\" const ossicle_model* ossicle_model_" << name
@@ -755,7 +781,10 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
          "per body m, Ixx, Iyy, Izz, Ixy, Iyz, Izx (about its mass centre, on its frame);\n"
          "// then each particle's mass: 7·n_bodies + n_particles"},
         {"element_coefficients",
-         "each spring's stiffness, then each damper's damping (NaN: not from p alone)"}};
+         "each spring's stiffness, then each damper's damping (NaN: not from p alone)"},
+        {"body_orientations", "each body's direction cosines, v^N = C v^body, row-major: 9·n_bodies"},
+        {"point_accelerations", "each point's acceleration in N, on N, at a = u': 3·n_points"},
+        {"body_angular_accelerations", "each body's angular acceleration, on N, at a = u': 3·n_bodies"}};
     std::string sig =
         signature(kern.returns_value ? "double" : "void", kern.name, kern.args, kern.out_arrays);
     for (std::size_t at; (at = sig.find("[[maybe_unused]] ")) != std::string::npos;)

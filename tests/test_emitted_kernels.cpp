@@ -232,6 +232,13 @@ Values Snapshot(const ossicle_model& m, const State& s, double fill) {
              fill, [&](double* o) { m.mass_properties(p, o); }));
   add(Output(static_cast<std::size_t>(m.n_springs + m.n_dampers), fill,
              [&](double* o) { m.element_coefficients(p, o); }));
+  const std::size_t bodies = 3 * static_cast<std::size_t>(m.n_bodies);
+  Values a(n);
+  for (std::size_t i = 0; i < n; ++i) a[i] = s.q[i] - 0.25 * s.u[i];
+  add(Output(3 * bodies, fill, [&](double* o) { m.body_orientations(s.t, q, p, o); }));
+  add(Output(points, fill, [&](double* o) { m.point_accelerations(s.t, q, u, a.data(), p, o); }));
+  add(Output(bodies, fill,
+             [&](double* o) { m.body_angular_accelerations(s.t, q, u, a.data(), p, o); }));
   return all;
 }
 
@@ -329,6 +336,62 @@ TEST_P(EmittedKernels, LinearizationIsTheJacobianOfTheForcing) {
 // coordinates are regular (T > 0 for u ≠ 0); the integrators' LDLT/Cholesky solves rely on
 // it. (chain_3's z-y-x joint angles lose rank only at pitch exactly ±π/2, a set random
 // states miss.)
+// ABI 4's kinematics against the version-2 kernels they must be consistent with, by
+// central differences along a motion (q, u)' = (u, a): the accelerations are d/dt of the
+// velocities, and the direction cosines turn with the angular velocity, C' = [ω]× C, and
+// stay a rotation. Differences in h² (Richardson-free): h = 1e-5 leaves ~1e-9.
+TEST_P(EmittedKernels, AccelerationsAndOrientationsAreTheDerivativesOfTheVelocities) {
+  const ossicle_model& m = GetParam().table();
+  std::mt19937_64 rng(7);
+  const std::size_t n = static_cast<std::size_t>(m.n_coordinates);
+  const std::size_t np = 3 * static_cast<std::size_t>(m.n_points);
+  const std::size_t nb = 3 * static_cast<std::size_t>(m.n_bodies);
+  const double h = 1e-5;
+  for (int k = 0; k < kStates; ++k) {
+    const State s = RandomState(m, rng, true);
+    const double* p = s.p.data();
+    Values a(n);
+    for (std::size_t i = 0; i < n; ++i) a[i] = std::sin(3.0 * s.q[i]) + s.u[i];
+    auto along = [&](double sign, Values& q, Values& u) {
+      q = s.q;
+      u = s.u;
+      for (std::size_t i = 0; i < n; ++i) q[i] += sign * h * s.u[i], u[i] += sign * h * a[i];
+    };
+    Values qp, up, qm, um;
+    along(+1, qp, up);
+    along(-1, qm, um);
+    Values acc(np), alpha(nb), vp(np), vm(np), wp(nb), wm(nb), w(nb);
+    m.point_accelerations(s.t, s.q.data(), s.u.data(), a.data(), p, acc.data());
+    m.body_angular_accelerations(s.t, s.q.data(), s.u.data(), a.data(), p, alpha.data());
+    m.point_velocities(s.t, qp.data(), up.data(), p, vp.data());
+    m.point_velocities(s.t, qm.data(), um.data(), p, vm.data());
+    m.body_angular_velocities(s.t, qp.data(), up.data(), p, wp.data());
+    m.body_angular_velocities(s.t, qm.data(), um.data(), p, wm.data());
+    m.body_angular_velocities(s.t, s.q.data(), s.u.data(), p, w.data());
+    for (std::size_t i = 0; i < np; ++i)
+      EXPECT_NEAR(acc[i], (vp[i] - vm[i]) / (2 * h), 1e-6 * (1 + std::fabs(acc[i]))) << "point entry " << i;
+    for (std::size_t i = 0; i < nb; ++i)
+      EXPECT_NEAR(alpha[i], (wp[i] - wm[i]) / (2 * h), 1e-6 * (1 + std::fabs(alpha[i]))) << "body entry " << i;
+    Values C(3 * nb), Cp(3 * nb), Cm(3 * nb);
+    m.body_orientations(s.t, s.q.data(), p, C.data());
+    m.body_orientations(s.t, qp.data(), p, Cp.data());
+    m.body_orientations(s.t, qm.data(), p, Cm.data());
+    for (int b = 0; b < m.n_bodies; ++b) {
+      using Mat = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+      const Eigen::Map<const Mat> R(&C[9 * static_cast<std::size_t>(b)]);
+      const Eigen::Map<const Mat> Rp(&Cp[9 * static_cast<std::size_t>(b)]);
+      const Eigen::Map<const Mat> Rm(&Cm[9 * static_cast<std::size_t>(b)]);
+      EXPECT_LT((R * R.transpose() - Mat::Identity()).norm(), 1e-12) << m.body_names[b];
+      EXPECT_NEAR(R.determinant(), 1.0, 1e-12) << m.body_names[b];
+      const Mat spin = (Rp - Rm) / (2 * h) * R.transpose();  // [ω]× on N
+      const double* wb = &w[3 * static_cast<std::size_t>(b)];
+      EXPECT_NEAR(spin(2, 1), wb[0], 1e-6) << m.body_names[b];
+      EXPECT_NEAR(spin(0, 2), wb[1], 1e-6) << m.body_names[b];
+      EXPECT_NEAR(spin(1, 0), wb[2], 1e-6) << m.body_names[b];
+    }
+  }
+}
+
 TEST_P(EmittedKernels, MassMatrixIsSymmetricPositiveDefinite) {
   const ossicle_model& m = GetParam().table();
   const int n = m.n_coordinates;
@@ -484,6 +547,9 @@ INSTANTIATE_TEST_SUITE_P(Models, EmittedKernels, testing::ValuesIn(Cases()),
     EXPECT_TRUE(t.residual_jacobian == &ns::residual_jacobian);             \
     EXPECT_TRUE(t.mass_properties == &ns::mass_properties);                 \
     EXPECT_TRUE(t.element_coefficients == &ns::element_coefficients);       \
+    EXPECT_TRUE(t.body_orientations == &ns::body_orientations);             \
+    EXPECT_TRUE(t.point_accelerations == &ns::point_accelerations);         \
+    EXPECT_TRUE(t.body_angular_accelerations == &ns::body_angular_accelerations); \
   } while (false)
 
 TEST(EmittedTable, EntryPointsAreTheHeaderFunctions) {

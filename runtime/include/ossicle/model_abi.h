@@ -12,7 +12,7 @@
 extern "C" {
 #endif
 
-#define OSSICLE_MODEL_ABI_VERSION 3
+#define OSSICLE_MODEL_ABI_VERSION 4
 
 typedef struct ossicle_model {
   int abi_version;
@@ -103,6 +103,18 @@ typedef struct ossicle_model {
      coefficient that depends on more than the parameters (a coordinate, time, an input):
      it cannot be judged from p alone. */
   void (*element_coefficients)(const double* p, double* out);
+
+  /* --- added in version 4: the bodies' full kinematics, for screws (velocity and
+     force screws, axodes; thesis §3.1.3, paper 2) --- */
+  /* Each body's orientation: the direction cosines C with v^N = C·v^body (row-major
+     3×3, columns the body frame's unit vectors on N): 9·n_bodies */
+  void (*body_orientations)(double t, const double* q, const double* p, double* out);
+  /* Each point's acceleration in N, on N, at speeds u and accelerations a = u': 3·n_points */
+  void (*point_accelerations)(double t, const double* q, const double* u, const double* a,
+                              const double* p, double* out);
+  /* Each body's angular acceleration in N, on N, at u and a = u': 3·n_bodies */
+  void (*body_angular_accelerations)(double t, const double* q, const double* u,
+                                     const double* a, const double* p, double* out);
 } ossicle_model;
 
 #ifdef __cplusplus
