@@ -70,35 +70,113 @@ Linearization linearize(Derivation& d) {
   return lin;
 }
 
-bool is_zero_symbolically(const ex& e) {
-  using namespace GiNaC;
-  ex x = e.expand();
-  if (x.is_zero()) return true;
-  // sin(a), cos(a) → s_a, c_a, then reduce with c_a² = 1 − s_a²
-  exmap to_symbols;
-  std::vector<std::pair<symbol, symbol>> pairs;
-  exset found;
-  x.find(sin(wild()), found);
-  x.find(cos(wild()), found);
-  std::map<ex, std::pair<symbol, symbol>, ex_is_less> by_argument;
-  for (const ex& f : found) {
-    const ex a = f.op(0);
-    if (by_argument.find(a) == by_argument.end())
-      by_argument.emplace(a, std::make_pair(symbol("s"), symbol("c")));
+namespace {
+
+// Floating-point numbers in a model (an inertia written 0.05) are exact binary fractions;
+// GiNaC's float arithmetic rounds, so I_yy − I_zz terms that cancel between the two
+// derivations may leave 1e-18 residues. Written as the exact rationals they stand for,
+// they cancel exactly.
+struct ExactFloats : GiNaC::map_function {
+  GiNaC::ex operator()(const GiNaC::ex& e) override {
+    using namespace GiNaC;
+    if (is_a<numeric>(e)) {
+      const numeric& x = ex_to<numeric>(e);
+      if (x.is_rational() || !x.is_real()) return e;
+      int exponent = 0;
+      const double mantissa = std::frexp(x.to_double(), &exponent);  // x = m·2^e, |m| in [0.5, 1)
+      const auto integer = static_cast<long long>(std::ldexp(mantissa, 53));
+      return numeric(integer) * pow(numeric(2), numeric(exponent - 53));
+    }
+    return e.map(*this);
   }
-  for (const auto& [a, sc] : by_argument) {
-    to_symbols[sin(a)] = sc.first;
-    to_symbols[cos(a)] = sc.second;
-  }
-  x = x.subs(to_symbols).expand();
-  for (const auto& [a, sc] : by_argument) {
-    for (int pass = 0; pass < 8; ++pass) {
-      const ex y = x.subs(pow(sc.second, 2) == 1 - pow(sc.first, 2), subs_options::algebraic).expand();
-      if (y.is_equal(x)) break;
-      x = y;
+};
+
+}  // namespace
+
+namespace {
+
+// sin(a), cos(a) → s_a, c_a for every argument found in `sides`, then reduce with
+// c_a² = 1 − s_a² (enough for the trigonometric identities of rotation matrices).
+class TrigReduction {
+ public:
+  explicit TrigReduction(const std::vector<ex>& sides) {
+    using namespace GiNaC;
+    exset found;
+    for (const ex& e : sides) {
+      e.find(sin(wild()), found);
+      e.find(cos(wild()), found);
+    }
+    for (const ex& f : found) {
+      const ex a = f.op(0);
+      if (by_argument_.find(a) == by_argument_.end())
+        by_argument_.emplace(a, std::make_pair(symbol("s"), symbol("c")));
+    }
+    for (const auto& [a, sc] : by_argument_) {
+      to_symbols_[sin(a)] = sc.first;
+      to_symbols_[cos(a)] = sc.second;
     }
   }
-  return x.normal().is_zero();
+  ex operator()(const ex& e) const {
+    using namespace GiNaC;
+    ex x = e.subs(to_symbols_).expand();
+    for (const auto& [a, sc] : by_argument_) {
+      for (int pass = 0; pass < 8; ++pass) {
+        const ex y = x.subs(pow(sc.second, 2) == 1 - pow(sc.first, 2), subs_options::algebraic).expand();
+        if (y.is_equal(x)) break;
+        x = y;
+      }
+    }
+    return x.normal();
+  }
+
+ private:
+  std::map<ex, std::pair<GiNaC::symbol, GiNaC::symbol>, GiNaC::ex_is_less> by_argument_;
+  GiNaC::exmap to_symbols_;
+};
+
+bool has_inexact_numbers(const ex& e) {
+  if (GiNaC::is_a<GiNaC::numeric>(e)) return !GiNaC::ex_to<GiNaC::numeric>(e).is_rational();
+  for (std::size_t i = 0; i < e.nops(); ++i)
+    if (has_inexact_numbers(e.op(i))) return true;
+  return false;
+}
+
+// The largest numeric coefficient of the terms of an expanded expression.
+double largest_coefficient(const ex& e) {
+  using namespace GiNaC;
+  if (is_a<add>(e)) {
+    double m = 0;
+    for (std::size_t i = 0; i < e.nops(); ++i) m = std::max(m, largest_coefficient(e.op(i)));
+    return m;
+  }
+  if (is_a<numeric>(e)) return std::fabs(ex_to<numeric>(e).to_double());
+  double c = 1;
+  if (is_a<mul>(e))
+    for (std::size_t i = 0; i < e.nops(); ++i)
+      if (is_a<numeric>(e.op(i))) c *= std::fabs(ex_to<numeric>(e.op(i)).to_double());
+  return c;
+}
+
+}  // namespace
+
+bool is_zero_symbolically(const ex& e) {
+  ExactFloats exact;
+  const ex x = exact(e).expand();
+  if (x.is_zero()) return true;
+  return TrigReduction({x})(x).is_zero();
+}
+
+bool agree_symbolically(const ex& a, const ex& b) {
+  if (is_zero_symbolically(a - b)) return true;
+  // Decimal constants of a model (an inertia 0.05) are floats in GiNaC, and the two
+  // derivations round their float arithmetic differently: a residue of 2^-59 where the
+  // terms are of order one. Exact agreement up to that rounding is what can be asked then.
+  if (!has_inexact_numbers(a) && !has_inexact_numbers(b)) return false;
+  ExactFloats exact;
+  const ex ea = exact(a).expand(), eb = exact(b).expand();
+  const TrigReduction reduce({ea, eb});
+  const double scale = std::max(largest_coefficient(reduce(ea)), largest_coefficient(reduce(eb)));
+  return largest_coefficient(reduce(ea - eb)) <= 1e-12 * scale;
 }
 
 CrossCheck cross_check(Derivation& d, int states, unsigned seed, bool try_symbolic) {
@@ -110,8 +188,11 @@ CrossCheck cross_check(Derivation& d, int states, unsigned seed, bool try_symbol
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   Evaluator eval(d.program());
-  auto relative = [](const std::vector<double>& a, const std::vector<double>& b) {
-    double diff = 0, scale = 0;
+  // relative to the largest entry, or to `floor` when every entry is smaller (a forcing
+  // that vanishes identically — a symmetric body turning freely — is roundoff on both
+  // sides, and must be measured against the size of the terms that cancelled)
+  auto relative = [](const std::vector<double>& a, const std::vector<double>& b, double floor) {
+    double diff = 0, scale = floor;
     for (std::size_t i = 0; i < a.size(); ++i) {
       diff = std::max(diff, std::fabs(a[i] - b[i]));
       scale = std::max({scale, std::fabs(a[i]), std::fabs(b[i])});
@@ -140,10 +221,16 @@ CrossCheck cross_check(Derivation& d, int states, unsigned seed, bool try_symbol
       vk.push_back(eval(d.kane().velocity_terms[i]));
       vl.push_back(eval(d.lagrange().velocity_terms[i]));
     }
-    result.max_relative_mass = std::max(result.max_relative_mass, relative(mk, ml));
-    result.max_relative_forcing = std::max(result.max_relative_forcing, relative(fk, fl));
+    // the forcing's natural size: the inertia terms M·u·u it balances
+    double m_max = 0, u_max = 0;
+    for (const double m : mk) m_max = std::max(m_max, std::fabs(m));
+    for (std::size_t i = 0; i < n; ++i) u_max = std::max(u_max, std::fabs(eval(k.u(i))));
+    const double inertia_scale = m_max * u_max * u_max;
+    result.max_relative_mass = std::max(result.max_relative_mass, relative(mk, ml, 0.0));
+    result.max_relative_forcing =
+        std::max(result.max_relative_forcing, relative(fk, fl, inertia_scale));
     result.max_relative_velocity_terms =
-        std::max(result.max_relative_velocity_terms, relative(vk, vl));
+        std::max(result.max_relative_velocity_terms, relative(vk, vl, inertia_scale));
   }
   if (!try_symbolic) {
     result.symbolic = "skipped: not requested";
@@ -161,12 +248,14 @@ CrossCheck cross_check(Derivation& d, int states, unsigned seed, bool try_symbol
   }
   Program& p = d.program();
   for (std::size_t i = 0; i < n * n; ++i)
-    if (!is_zero_symbolically(p.expand_temporaries(d.kane().mass_matrix[i] - d.lagrange().mass_matrix[i]))) {
+    if (!agree_symbolically(p.expand_temporaries(d.kane().mass_matrix[i]),
+                            p.expand_temporaries(d.lagrange().mass_matrix[i]))) {
       result.symbolic = "NONZERO";
       return result;
     }
   for (std::size_t i = 0; i < n; ++i)
-    if (!is_zero_symbolically(p.expand_temporaries(d.kane().forcing[i] - d.lagrange().forcing[i]))) {
+    if (!agree_symbolically(p.expand_temporaries(d.kane().forcing[i]),
+                            p.expand_temporaries(d.lagrange().forcing[i]))) {
       result.symbolic = "NONZERO";
       return result;
     }

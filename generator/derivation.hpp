@@ -68,5 +68,9 @@ CrossCheck cross_check(Derivation& d, int states, unsigned seed, bool try_symbol
 // True when e is zero after writing out sin/cos as independent symbols with
 // sin² + cos² = 1 (enough for the trigonometric identities of rotation matrices).
 bool is_zero_symbolically(const GiNaC::ex& e);
+// a − b is zero symbolically, or — when a or b holds floating-point constants (a model's
+// decimals) — its terms are below 1e-12 of theirs: the two derivations round float
+// arithmetic differently.
+bool agree_symbolically(const GiNaC::ex& a, const GiNaC::ex& b);
 
 }  // namespace ossicle
