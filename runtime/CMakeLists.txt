@@ -9,6 +9,7 @@ add_library(ossicle_runtime STATIC
   src/progress.cpp src/published.cpp src/transient.cpp src/user_model.cpp
   src/state_set.cpp src/joint.cpp
   src/calibration.cpp
+  src/screw.cpp src/screw_analysis.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/model_abi_text.cpp)
 target_include_directories(ossicle_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src
                                                   ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -44,6 +45,6 @@ target_link_libraries(ossicle_builtin_models PUBLIC ossicle_runtime ${builtin_li
 
 add_executable(ossicle src/main.cpp src/cmd_info.cpp src/cmd_modes.cpp src/cmd_freq.cpp
                        src/cmd_sim.cpp src/cmd_linearity.cpp src/cli.cpp src/cmd_joint.cpp src/cmd_map.cpp
-                       src/cmd_calibrate.cpp)
+                       src/cmd_calibrate.cpp src/cmd_screw.cpp)
 target_link_libraries(ossicle PRIVATE ossicle_builtin_models CLI11::CLI11)
 ossicle_warnings(ossicle)

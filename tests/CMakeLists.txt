@@ -92,3 +92,10 @@ ossicle_runtime_test(test_state_set)
 target_link_libraries(test_state_set PRIVATE ossicle_model_double_pendulum_composite)
 # Static calibration of the incudo-malleal joint (issue 5; thesis 4.1.2): `ossicle calibrate`.
 ossicle_runtime_test(test_calibration)
+# Screw analysis (issue 6; thesis 3.1.3, paper 2): a screw joint of known pitch about an
+# oblique offset axis, the free rigid body moved as a rolling cone, the power of the
+# force screws on the triple pendulum and model 2, and `ossicle screw` end to end.
+add_generated_model(screw_joint MODEL ${PROJECT_SOURCE_DIR}/tests/models/screw_joint.toml
+                    OUTPUT_DIR ${PROJECT_BINARY_DIR}/test_kernels)
+ossicle_runtime_test(test_screw)
+target_link_libraries(test_screw PRIVATE ossicle_model_screw_joint ossicle_model_free_rigid_body)

@@ -66,5 +66,6 @@ void register_linearity_command(CLI::App& app);
 void register_joint_command(CLI::App& app);
 void register_map_command(CLI::App& app);
 void register_calibrate_command(CLI::App& app);
+void register_screw_command(CLI::App& app);
 
 }  // namespace ossicle::runtime::cli

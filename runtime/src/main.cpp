@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   cli::register_joint_command(app);
   cli::register_map_command(app);
   cli::register_calibrate_command(app);
+  cli::register_screw_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
