@@ -9,6 +9,8 @@ add_library(ossicle_runtime STATIC
   src/progress.cpp src/published.cpp src/transient.cpp src/user_model.cpp
   src/state_set.cpp src/joint.cpp
   src/calibration.cpp
+  src/joint_map.cpp src/sampling.cpp src/sweep_plan.cpp src/sweep_points.cpp src/sweep_stream.cpp
+  src/sweep_run.cpp src/sweep_mpi.cpp src/sweep_results.cpp src/hdf5_table.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/model_abi_text.cpp)
 target_include_directories(ossicle_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src
                                                   ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -16,6 +18,40 @@ target_link_libraries(ossicle_runtime PUBLIC ossicle_generator Eigen3::Eigen Boo
                                              nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 target_compile_definitions(ossicle_runtime PRIVATE OSSICLE_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
 ossicle_warnings(ossicle_runtime)
+
+# Sweeps across processes (issue 7): Open MPI on Debian (libopenmpi-dev). Off by
+# default under the sanitizers: Open MPI's own allocations (libmpi, libopen-pal) are
+# never freed and LeakSanitizer would fail every MPI run; the sweep's MPI code is the
+# same either way, and the threaded path is what the sanitizer build checks.
+find_package(MPI COMPONENTS CXX)
+if(MPI_CXX_FOUND AND NOT OSSICLE_SANITIZE)
+  set(ossicle_mpi_default ON)
+else()
+  set(ossicle_mpi_default OFF)
+endif()
+option(OSSICLE_WITH_MPI "Build `ossicle sweep` with MPI (mpirun -n K ossicle sweep ...)" ${ossicle_mpi_default})
+if(OSSICLE_WITH_MPI)
+  if(NOT MPI_CXX_FOUND)
+    message(FATAL_ERROR "OSSICLE_WITH_MPI is ON but MPI (C++) was not found: install libopenmpi-dev")
+  endif()
+  target_link_libraries(ossicle_runtime PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(ossicle_runtime PRIVATE OSSICLE_WITH_MPI)
+  message(STATUS "ossicle sweep: with MPI (${MPIEXEC_EXECUTABLE})")
+else()
+  message(STATUS "ossicle sweep: without MPI")
+endif()
+# HDF5 output of sweeps (--hdf5), through the C API (libhdf5-dev); FindHDF5 compiles a
+# C test program, hence the C language.
+enable_language(C)
+find_package(HDF5 COMPONENTS C)
+option(OSSICLE_WITH_HDF5 "Write sweep results as HDF5 too (ossicle sweep --hdf5)" ${HDF5_FOUND})
+if(OSSICLE_WITH_HDF5)
+  if(NOT HDF5_FOUND)
+    message(FATAL_ERROR "OSSICLE_WITH_HDF5 is ON but HDF5 was not found: install libhdf5-dev")
+  endif()
+  target_link_libraries(ossicle_runtime PUBLIC HDF5::HDF5)
+  target_compile_definitions(ossicle_runtime PRIVATE OSSICLE_WITH_HDF5)
+endif()
 
 # The ABI header's text goes into the program, so that user models compile wherever it
 # is installed; re-read whenever the header changes.
@@ -44,6 +80,6 @@ target_link_libraries(ossicle_builtin_models PUBLIC ossicle_runtime ${builtin_li
 
 add_executable(ossicle src/main.cpp src/cmd_info.cpp src/cmd_modes.cpp src/cmd_freq.cpp
                        src/cmd_sim.cpp src/cmd_linearity.cpp src/cli.cpp src/cmd_joint.cpp src/cmd_map.cpp
-                       src/cmd_calibrate.cpp)
+                       src/cmd_calibrate.cpp src/cmd_sweep.cpp)
 target_link_libraries(ossicle PRIVATE ossicle_builtin_models CLI11::CLI11)
 ossicle_warnings(ossicle)

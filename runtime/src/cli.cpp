@@ -7,6 +7,7 @@
 namespace ossicle::runtime::cli {
 
 std::string command_line;
+int exit_status = 0;
 
 void add_model_arguments(CLI::App& app, ModelArguments& a) {
   app.add_option("model", a.model,

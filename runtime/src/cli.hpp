@@ -51,6 +51,9 @@ OpenedModel open_beside(const ModelArguments& a, const std::string& spec, bool q
 
 // the command line as typed, for the metadata
 extern std::string command_line;
+// what the program returns when a command succeeds as a whole but not in every part
+// (`sweep`: 100 + the number of failed points)
+extern int exit_status;
 
 // prints the written paths unless quiet
 void report_written(const std::vector<std::string>& paths, bool quiet);
@@ -66,5 +69,6 @@ void register_linearity_command(CLI::App& app);
 void register_joint_command(CLI::App& app);
 void register_map_command(CLI::App& app);
 void register_calibrate_command(CLI::App& app);
+void register_sweep_command(CLI::App& app);
 
 }  // namespace ossicle::runtime::cli

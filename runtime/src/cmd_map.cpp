@@ -12,7 +12,7 @@
 #include "drive.hpp"
 #include "frequency.hpp"
 #include "inputs.hpp"
-#include "joint.hpp"
+#include "joint_map.hpp"
 #include "numbers.hpp"
 #include "plot.hpp"
 #include "progress.hpp"
@@ -20,13 +20,7 @@
 namespace ossicle::runtime::cli {
 namespace {
 
-struct Cell {
-  double f_hz = 0, level_db = 0;
-  std::vector<int> releases;      // per locked coordinate
-  std::vector<double> open_fraction;  // of the second half of the run
-  int first = -1;                 // the coordinate released first, or -1
-  double first_time = NAN;        // model time units
-  double impact_per_cycle = 0, dissipated_per_cycle = 0;  // second half, model energy units
+struct Cell : JointMapCell {
   std::string error;
 };
 
@@ -70,16 +64,11 @@ void register_map_command(CLI::App& app) {
     const Dynamics& model = *m.model;
     const auto& p = m.parameters.values;
     const int n = model.n();
-    const double s = seconds_per_time_unit(model);
     const auto freqs = frequency_grid(from, to, points, true);
     const auto dbs = level_grid(levels);
-    const StateSet initial = parse_state_set(model, locked);
-    std::vector<int> joint;
-    for (int i = 0; i < n; ++i)
-      if (initial.locked(i)) joint.push_back(i);
-    if (joint.empty()) throw std::invalid_argument("--locked: nothing is locked, nothing can open");
-    if (!(periods > 0)) throw std::invalid_argument("--periods must be positive");
     const double shortest = parse_time_s(min_duration);
+    const JointMapBurst setup = joint_map_burst(model, locked, periods, shortest);
+    const std::vector<int>& joint = setup.joint;
 
     std::vector<Cell> cells;
     for (double f : freqs)
@@ -96,39 +85,7 @@ void register_map_command(CLI::App& app) {
       for (size_t c = next++; c < cells.size(); c = next++) {
         Cell& cell = cells[c];
         try {
-          const double duration = std::max(periods / cell.f_hz, shortest);  // s
-          const double ramp = std::max(2e-3, 4 / cell.f_hz);
-          char spec[128];
-          std::snprintf(spec, sizeof spec, "%.10gHz@%.10gdB:%.10gms:%.10gms", cell.f_hz, cell.level_db,
-                        1e3 * duration, 1e3 * std::min(ramp, duration / 4));
-          const auto burst = make_burst(spec);
-          const Drive drive = make_drive(model, burst.get());
-          JointOptions o;
-          o.initial = initial;
-          o.duration = duration / s;
-          o.output_step = o.duration / 400;
-          o.progress = false;
-          o.threshold.resize(static_cast<size_t>(n));
-          for (int i = 0; i < n; ++i) o.threshold[static_cast<size_t>(i)] = default_threshold(model, p, i);
-          o.lockable.assign(static_cast<size_t>(n), 0);
-          for (int i : joint) o.lockable[static_cast<size_t>(i)] = 1;
-          const JointResult r = simulate_joint(model, p, drive, o);
-          for (const auto& tr : r.transitions)
-            if (tr.kind == "released")
-              for (size_t j = 0; j < joint.size(); ++j)
-                if (joint[j] == tr.coordinate) {
-                  ++cell.releases[j];
-                  if (cell.first < 0) cell.first = tr.coordinate, cell.first_time = tr.t;
-                }
-          const size_t half = r.t.size() / 2, last = r.t.size() - 1;
-          for (size_t j = 0; j < joint.size(); ++j) {
-            size_t open = 0;
-            for (size_t k = half; k <= last; ++k) open += r.free[k * static_cast<size_t>(n) + static_cast<size_t>(joint[j])];
-            cell.open_fraction[j] = static_cast<double>(open) / static_cast<double>(last - half + 1);
-          }
-          const double cycles = (r.t[last] - r.t[half]) * s * cell.f_hz;
-          cell.impact_per_cycle = (r.impact_loss[last] - r.impact_loss[half]) / cycles;
-          cell.dissipated_per_cycle = (r.dissipated[last] - r.dissipated[half]) / cycles;
+          static_cast<JointMapCell&>(cell) = run_joint_map_cell(model, p, setup, cell.f_hz, cell.level_db);
         } catch (const std::exception& e) {
           cell.error = e.what();
         }

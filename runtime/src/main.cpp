@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   cli::register_joint_command(app);
   cli::register_map_command(app);
   cli::register_calibrate_command(app);
+  cli::register_sweep_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -31,5 +32,5 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ossicle: error: %s\n", e.what());
     return 1;
   }
-  return 0;
+  return cli::exit_status;
 }

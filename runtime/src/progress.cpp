@@ -37,6 +37,29 @@ void Progress::update(double fraction) {
   shown_ = true;
 }
 
+void Progress::update(size_t done, size_t total, size_t before) {
+  if (!enabled_ || finished_ || total == 0) return;
+  const auto now = std::chrono::steady_clock::now();
+  const double elapsed = std::chrono::duration<double>(now - start_).count();
+  if (elapsed < 1.0) return;
+  const double fraction = static_cast<double>(done) / static_cast<double>(total);
+  const double rate = done > before ? static_cast<double>(done - before) / elapsed : 0.0;  // points/s
+  const double left = rate > 0 ? static_cast<double>(total - done) / rate : 0.0;
+  if (tty_) {
+    if (std::chrono::duration<double>(now - last_draw_).count() < 0.2 && done < total) return;
+    last_draw_ = now;
+    std::fprintf(stderr, "\r%s: %zu/%zu points, %.3g/s, %5.1f s, about %.0f s left ", what_.c_str(), done, total, rate,
+                 elapsed, left);
+  } else {
+    const int decile = static_cast<int>(fraction * 10);
+    if (decile == last_decile_) return;
+    last_decile_ = decile;
+    std::fprintf(stderr, "%s: %zu/%zu points after %.1f s, %.3g/s, about %.0f s left\n", what_.c_str(), done, total,
+                 elapsed, rate, left);
+  }
+  shown_ = true;
+}
+
 void Progress::finish() {
   if (finished_) return;
   finished_ = true;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <chrono>
+#include <cstddef>
 #include <string>
 
 namespace ossicle::runtime {
@@ -14,6 +15,10 @@ class Progress {
   ~Progress();
   // fraction in [0, 1]; cheap enough to call from an observer at every output sample
   void update(double fraction);
+  // a run of `total` countable items (sweep points), `done` of them finished, of which
+  // `before` were finished before this run started (a resumed sweep): shows done/total,
+  // the rate of this run and the time left at that rate
+  void update(size_t done, size_t total, size_t before);
   void finish();
 
  private:

@@ -1,0 +1,224 @@
+// `ossicle sweep SWEEP.toml`: an analysis over grid axes and sampled parameter designs
+// (sweep_plan.hpp), on a pool of threads and, under mpirun, across processes; every
+// finished point streamed to disk at once (--resume continues a killed sweep); the
+// ordered results written at the end, atomically (sweep_results.hpp).
+//
+// Exit status: 0 when every point succeeded; 1 on an error before any point ran (a bad
+// sweep file, an unknown parameter: nothing is written); 100 + the number of failed
+// points (at most 255) when some failed — their errors are in the metadata.
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <thread>
+
+#include "cli.hpp"
+#include "hdf5_table.hpp"
+#include "progress.hpp"
+#include "registry.hpp"
+#include "sweep_results.hpp"
+#include "sweep_run.hpp"
+#include "sweep_stream.hpp"
+
+namespace ossicle::runtime::cli {
+namespace {
+namespace fs = std::filesystem;
+
+struct SweepArguments {
+  std::string file, out_dir = "results", cache_dir;
+  int threads = 0;
+  bool resume = false, hdf5 = false, quiet = false;
+};
+
+// Everything a process needs before the first point: done on every rank, so that a bad
+// sweep file fails everywhere alike before any work.
+struct Setup {
+  SweepPlan plan;
+  std::unique_ptr<Dynamics> model;
+  std::vector<std::string> sources;
+  std::unique_ptr<SweepEvaluator> evaluator;
+};
+
+Setup prepare(const SweepArguments& a) {
+  Setup s;
+  s.plan = read_sweep(a.file);
+  OpenOptions o;
+  o.quiet = a.quiet;
+  o.cache_dir = a.cache_dir;
+  try {
+    s.model = open_model(s.plan.model, o);
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(s.plan.source + ":" + std::to_string(s.plan.model_line) + ": " + e.what());
+  }
+  std::vector<double> p = sweep_parameters(s.plan, *s.model, &s.sources);
+  s.evaluator = std::make_unique<SweepEvaluator>(s.plan, *s.model, std::move(p));
+  if (a.hdf5 && !built_with_hdf5()) throw std::invalid_argument("--hdf5: this ossicle was built without HDF5");
+  if (a.threads < 0) throw std::invalid_argument("--threads must be positive");
+  return s;
+}
+
+// Rank 0 (or the only process): the stream, the run, the final results.
+class Coordinator {
+ public:
+  Coordinator(const SweepArguments& a, Setup& s) : a_(a), s_(s), e_(*s.evaluator) {
+    stream_path_ = (fs::path(a.out_dir) / (s.plan.name + ".stream.jsonl")).string();
+    const StreamHeader header = stream_header(e_);
+    bool fresh = true;
+    size_t valid = 0;
+    if (a.resume && fs::exists(stream_path_)) {
+      StreamContents c = read_stream(stream_path_);
+      check_same_sweep(c.header, header, stream_path_);
+      finished_ = std::move(c.finished);
+      fresh = false;
+      valid = c.valid_bytes;
+      if (!a.quiet)
+        std::fprintf(stderr, "ossicle: resuming %s: %zu of %zu points done%s\n", stream_path_.c_str(), finished_.size(),
+                     e_.size(), c.truncated ? " (a record cut short is dropped)" : "");
+    } else if (a.resume && !a.quiet) {
+      std::fprintf(stderr, "ossicle: nothing to resume at %s; starting the sweep\n", stream_path_.c_str());
+    }
+    before_ = finished_.size();
+    for (size_t i = 0; i < e_.size(); ++i)
+      if (!finished_.count(i)) todo_.push_back(i);
+    fs::create_directories(a.out_dir);
+    writer_ = std::make_unique<StreamWriter>(stream_path_, header, fresh, valid);
+  }
+
+  const std::vector<size_t>& todo() const { return todo_; }
+  size_t resumed() const { return before_; }
+
+  PointSink sink(Progress& progress) {
+    return [this, &progress](PointResult&& r) {
+      writer_->append(r, e_.coordinates(r.index));
+      finished_.emplace(r.index, std::move(r));
+      progress.update(finished_.size(), e_.size(), before_);
+    };
+  }
+
+  // the final files; returns the number of failed points
+  size_t finish(double wall, int threads, int ranks) {
+    writer_.reset();
+    const SweepResults r = assemble_results(e_, finished_);
+    ResultSet results(a_.out_dir, s_.plan.name);
+    results.add(".csv", r.results.csv());
+    results.add(".timing.csv", r.timing.csv());
+    nlohmann::json meta = metadata(*s_.model, e_.base_parameters(), s_.sources,
+                                   std::string("sweep (") + analysis_name(s_.plan.analysis) + ")", command_line);
+    meta["sweep"] = r.description;
+    meta["stream"] = stream_path_;
+    // run facts: they differ run to run, which is why they are here and not in the CSV
+    meta["run"] = {{"wall_seconds", wall}, {"threads_per_rank", threads}, {"ranks", ranks},
+                   {"points_resumed", before_}, {"points_computed", e_.size() - before_}};
+    meta["columns"] = r.results.describe_columns();
+    meta["timing_columns"] = r.timing.describe_columns();
+    const std::string json = meta.dump(2) + "\n";
+    results.add(".json", json);
+    if (!r.sensitivity.empty()) results.add(".sobol.csv", sensitivity_csv(r, s_.plan));
+    if (a_.hdf5) {
+      Table all = r.results;
+      for (size_t k = 1; k < r.timing.columns().size(); ++k)
+        all.column(all.add_column(r.timing.columns()[k])) = r.timing.column(static_cast<int>(k));
+      const std::string h5 = (fs::path(results.scratch()) / "sweep.h5").string();
+      write_hdf5_table(h5, all, {{"status", "ok or failed", r.status}, {"error", "the failed point's error", r.errors}}, json);
+      results.add_rendered(h5, ".h5");
+    }
+    if (!a_.quiet) summary(r, wall, threads, ranks);
+    report_written(results.commit(), a_.quiet);
+    return r.failed;
+  }
+
+ private:
+  void summary(const SweepResults& r, double wall, int threads, int ranks) const {
+    std::printf("%s: %zu points of %s (%s), %zu resumed, %zu failed, %.3g s on %d thread%s x %d rank%s\n",
+                s_.plan.name.c_str(), e_.size(), s_.model->info().name.c_str(), analysis_name(s_.plan.analysis), before_,
+                r.failed, wall, threads, threads == 1 ? "" : "s", ranks, ranks == 1 ? "" : "s");
+    for (size_t i = 0, shown = 0; i < r.errors.size() && shown < 5; ++i)
+      if (!r.errors[i].empty()) std::printf("  point %zu failed: %s\n", i, r.errors[i].c_str()), ++shown;
+    for (const auto& sr : r.sensitivity) {
+      if (!sr.computed) {
+        std::printf("  Sobol' indices of %s: not computed: %s\n", sr.output.c_str(), sr.note.c_str());
+        continue;
+      }
+      std::printf("  Sobol' indices of %s (%.0f%% intervals):\n", sr.output.c_str(), 100 * s_.plan.sampling.confidence);
+      for (size_t i = 0; i < s_.plan.sampling.ranges.size(); ++i)
+        std::printf("    %-12s S1 %7.4f [%7.4f, %7.4f]   ST %7.4f [%7.4f, %7.4f]\n", s_.plan.sampling.ranges[i].name.c_str(),
+                    sr.indices.first[i], sr.indices.first_low[i], sr.indices.first_high[i], sr.indices.total[i],
+                    sr.indices.total_low[i], sr.indices.total_high[i]);
+    }
+  }
+
+  const SweepArguments& a_;
+  Setup& s_;
+  const SweepEvaluator& e_;
+  std::string stream_path_;
+  std::map<size_t, PointResult> finished_;
+  std::vector<size_t> todo_;
+  size_t before_ = 0;
+  std::unique_ptr<StreamWriter> writer_;
+};
+
+int exit_status_for(size_t failed) { return failed == 0 ? 0 : static_cast<int>(100 + std::min<size_t>(failed, 155)); }
+
+void run_single(const SweepArguments& a) {
+  Setup s = prepare(a);
+  Coordinator c(a, s);
+  const int threads = a.threads > 0 ? a.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const auto start = std::chrono::steady_clock::now();
+  Progress progress("ossicle: sweep " + s.plan.name, !a.quiet);
+  run_points_threaded(*s.evaluator, c.todo(), threads, c.sink(progress));
+  progress.finish();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  exit_status = exit_status_for(c.finish(wall, threads, 1));
+}
+
+void run_mpi(const SweepArguments& a) {
+  const MpiSession mpi;
+  // every rank prepares; rank 0 also opens the stream. Any failure stops all of them.
+  Setup s;
+  std::unique_ptr<Coordinator> c;
+  std::string error;
+  try {
+    s = prepare(a);
+    if (mpi.rank() == 0) c = std::make_unique<Coordinator>(a, s);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  if (mpi.any(!error.empty())) {
+    // the same error on every rank (a bad file) is reported once, by rank 0
+    const bool root_failed = mpi.root(!error.empty());
+    if (!error.empty() && (mpi.rank() == 0 || !root_failed)) throw std::runtime_error(error);
+    exit_status = 1;
+    return;
+  }
+  // under mpirun a rank is a core: one computing thread per rank unless told otherwise
+  const int threads = a.threads > 0 ? a.threads : 1;
+  const auto start = std::chrono::steady_clock::now();
+  Progress progress("ossicle: sweep " + s.plan.name, !a.quiet && mpi.rank() == 0);
+  run_points_mpi(mpi, *s.evaluator, c ? c->todo() : std::vector<size_t>{}, threads,
+                 c ? c->sink(progress) : PointSink{});
+  progress.finish();
+  if (c) {
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    exit_status = exit_status_for(c->finish(wall, threads, mpi.size()));
+  }
+}
+
+}  // namespace
+
+void register_sweep_command(CLI::App& app) {
+  static SweepArguments a;
+  auto* cmd = app.add_subcommand("sweep", "an analysis over axes and sampled parameter designs, on threads and MPI ranks, resumable");
+  cmd->add_option("sweep", a.file, "the sweep file (TOML, format = \"ossicle-sweep/1\"; see runtime/examples/)")->required();
+  cmd->add_option("--out", a.out_dir, "directory for the stream and the results")->capture_default_str();
+  cmd->add_option("--threads", a.threads, "worker threads (default: every core; under mpirun: 1 per rank)");
+  cmd->add_flag("--resume", a.resume, "continue from the stream in --out: skip the points it has");
+  cmd->add_flag("--hdf5", a.hdf5, "also write the results as HDF5");
+  cmd->add_option("--cache", a.cache_dir, "where compiled user models are kept (default: ~/.cache/ossicle)");
+  cmd->add_flag("--quiet,-q", a.quiet, "print nothing but errors");
+  cmd->callback([] {
+    // MPI only when an MPI launcher started us: a plain `ossicle sweep` never touches it
+    if (launched_by_mpi()) run_mpi(a);
+    else run_single(a);
+  });
+}
+
+}  // namespace ossicle::runtime::cli

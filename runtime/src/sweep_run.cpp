@@ -1,0 +1,50 @@
+#include "sweep_run.hpp"
+
+#include <atomic>
+#include <cstdlib>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+namespace ossicle::runtime {
+
+void run_points_threaded(const SweepEvaluator& evaluator, const std::vector<size_t>& todo, int threads,
+                         const PointSink& sink, int rank) {
+  std::atomic<size_t> next{0};
+  std::atomic<bool> stop{false};
+  std::mutex sink_lock;
+  std::exception_ptr failure;
+  auto work = [&](int thread) {
+    for (size_t k = next++; k < todo.size() && !stop; k = next++) {
+      PointResult r = evaluator.evaluate(todo[k]);
+      r.rank = rank;
+      r.thread = thread;
+      const std::lock_guard<std::mutex> hold(sink_lock);
+      if (stop) return;
+      try {
+        sink(std::move(r));
+      } catch (...) {
+        failure = std::current_exception();
+        stop = true;
+      }
+    }
+  };
+  const int workers = std::max(1, threads);
+  if (workers == 1) {
+    work(0);
+  } else {
+    std::vector<std::thread> pool;
+    for (int w = 0; w < workers; ++w) pool.emplace_back(work, w);
+    for (auto& t : pool) t.join();
+  }
+  if (failure) std::rethrow_exception(failure);
+}
+
+bool launched_by_mpi() {
+  // Open MPI's mpirun, MPICH/Hydra and Slurm's PMI set these in every process they start
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"})
+    if (std::getenv(name)) return true;
+  return false;
+}
+
+}  // namespace ossicle::runtime
