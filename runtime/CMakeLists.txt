@@ -50,7 +50,7 @@ if(OSSICLE_WITH_HDF5)
     message(FATAL_ERROR "OSSICLE_WITH_HDF5 is ON but HDF5 was not found: install libhdf5-dev")
   endif()
   target_link_libraries(ossicle_runtime PUBLIC HDF5::HDF5)
-  target_compile_definitions(ossicle_runtime PRIVATE OSSICLE_WITH_HDF5)
+  target_compile_definitions(ossicle_runtime PUBLIC OSSICLE_WITH_HDF5)  # the tests read HDF5 back
 endif()
 
 # The ABI header's text goes into the program, so that user models compile wherever it

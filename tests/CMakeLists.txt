@@ -92,3 +92,25 @@ ossicle_runtime_test(test_state_set)
 target_link_libraries(test_state_set PRIVATE ossicle_model_double_pendulum_composite)
 # Static calibration of the incudo-malleal joint (issue 5; thesis 4.1.2): `ossicle calibrate`.
 ossicle_runtime_test(test_calibration)
+# Sweeps (issue 7): the sweep file, designs, Sobol' indices, the program end to end.
+ossicle_runtime_test(test_sweep)
+# The MPI sweep: only when the program is built with MPI; otherwise a test that ctest
+# reports as skipped, so that a missing MPI is visible, never a pass.
+# The environment is what Open MPI 4 needs in CI: running as root (the CI container),
+# more ranks than cores allowed, and the shared-memory transport without the
+# single-copy mechanism that containers' ptrace restrictions break.
+if(OSSICLE_WITH_MPI)
+  add_executable(test_sweep_mpi runtime/test_sweep_mpi.cpp)
+  target_link_libraries(test_sweep_mpi PRIVATE ossicle_runtime GTest::gtest_main)
+  target_compile_definitions(test_sweep_mpi PRIVATE OSSICLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                    OSSICLE_PROGRAM="$<TARGET_FILE:ossicle>"
+                                                    OSSICLE_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+  ossicle_warnings(test_sweep_mpi)
+  add_dependencies(test_sweep_mpi ossicle)
+  gtest_discover_tests(test_sweep_mpi DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT
+    "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl=self,vader;OMPI_MCA_btl_vader_single_copy_mechanism=none;OMPI_MCA_rmaps_base_oversubscribe=1")
+else()
+  add_test(NAME SweepMpi.TwoRanksGiveTheBytesOfOneProcess
+           COMMAND ${CMAKE_COMMAND} -E echo "skipped: ossicle built without MPI (OSSICLE_WITH_MPI=OFF)")
+  set_tests_properties(SweepMpi.TwoRanksGiveTheBytesOfOneProcess PROPERTIES SKIP_REGULAR_EXPRESSION "skipped:")
+endif()

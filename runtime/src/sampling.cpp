@@ -100,10 +100,13 @@ Estimate estimate(const std::vector<double>& y, size_t k, const std::vector<size
   e.variance = ss / (2 * n - 1);
   e.first.assign(k, 0.0);
   e.total.assign(k, 0.0);
+  // The outputs centred on their mean: estimator (b) is unbiased for any offset, but its
+  // variance grows with the mean squared (a transfer function's magnitude sits far from
+  // 0), as SALib's centring of Y also avoids.
   for (size_t i = 0; i < k; ++i) {
     double vi = 0, vti = 0;
     for (size_t j : which) {
-      const double fa = y[j * stride], fb = y[j * stride + 1], fab = y[j * stride + 2 + i];
+      const double fa = y[j * stride] - e.mean, fb = y[j * stride + 1] - e.mean, fab = y[j * stride + 2 + i] - e.mean;
       vi += fb * (fab - fa);            // Saltelli et al. 2010, Table 2 (b)
       vti += (fa - fab) * (fa - fab);   // Jansen 1999, Table 2 (f)
     }
