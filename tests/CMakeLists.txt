@@ -107,8 +107,12 @@ if(OSSICLE_WITH_MPI)
                                                     OSSICLE_MPIEXEC="${MPIEXEC_EXECUTABLE}")
   ossicle_warnings(test_sweep_mpi)
   add_dependencies(test_sweep_mpi ossicle)
-  gtest_discover_tests(test_sweep_mpi DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT
-    "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl=self,vader;OMPI_MCA_btl_vader_single_copy_mechanism=none;OMPI_MCA_rmaps_base_oversubscribe=1")
+  # one test, added directly: gtest_discover_tests would split the ENVIRONMENT list
+  add_test(NAME SweepMpi.TwoRanksGiveTheBytesOfOneProcess
+           COMMAND test_sweep_mpi --gtest_filter=SweepMpi.TwoRanksGiveTheBytesOfOneProcess)
+  set_tests_properties(SweepMpi.TwoRanksGiveTheBytesOfOneProcess PROPERTIES
+    SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl=self,vader;OMPI_MCA_btl_vader_single_copy_mechanism=none;OMPI_MCA_rmaps_base_oversubscribe=1")
 else()
   add_test(NAME SweepMpi.TwoRanksGiveTheBytesOfOneProcess
            COMMAND ${CMAKE_COMMAND} -E echo "skipped: ossicle built without MPI (OSSICLE_WITH_MPI=OFF)")
