@@ -28,3 +28,15 @@ add_executable(bench_runtime bench_runtime.cpp)
 target_link_libraries(bench_runtime PRIVATE ossicle_builtin_models nlohmann_json::nlohmann_json)
 target_compile_definitions(bench_runtime PRIVATE OSSICLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ossicle_warnings(bench_runtime)
+
+# The sweep's scaling (issue 7): `ossicle sweep` run as a subprocess on 1 and 2 threads
+# and under mpirun -n 2. Run: build/bench/bench_sweep (see its header).
+add_executable(bench_sweep bench_sweep.cpp)
+if(OSSICLE_WITH_MPI)
+  set(bench_mpiexec "${MPIEXEC_EXECUTABLE}")
+else()
+  set(bench_mpiexec "")
+endif()
+target_compile_definitions(bench_sweep PRIVATE OSSICLE_PROGRAM="$<TARGET_FILE:ossicle>" OSSICLE_MPIEXEC="${bench_mpiexec}")
+ossicle_warnings(bench_sweep)
+add_dependencies(bench_sweep ossicle)
