@@ -201,6 +201,9 @@ void read_sampling(const Reader& r, const toml::node& node, Sampling& s) {
     if (!(s.confidence > 0 && s.confidence < 1)) r.fail(*t.get("confidence"), "confidence must be between 0 and 1");
   }
   if (indices && s.n * (s.ranges.size() + 2) > max_points) r.fail(node, "sobol_indices: N·(k+2) points is too many");
+  // the design is held in memory: bound its values, not only its points
+  if (s.n * s.ranges.size() * (indices ? s.ranges.size() + 2 : 1) > 10 * max_points)
+    r.fail(node, "[sampling]: the design would hold more than 1e8 values; split the sweep");
 }
 
 void read_analysis(const Reader& r, const toml::node& node, SweepPlan& plan) {

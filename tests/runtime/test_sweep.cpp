@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "calibration.hpp"
 #include "hdf5_table.hpp"
 #include "runtime_support.hpp"
 #include "sampling.hpp"
@@ -254,6 +255,32 @@ TEST(SweepPoints, TransientPointIsTheDirectRunAndThreadsDoNotChangeIt) {
   EXPECT_GT(one[4].outputs[2], 0.0);
   // and a louder tone moves it more: 20 dB is a factor 10 in a linear model
   EXPECT_NEAR(one[4].outputs[2] / one[1].outputs[2], 10.0, 1e-4);
+}
+
+TEST(SweepPoints, StaticPointsAreTheCalibrationsLockedStaticsAndLinearInTheLoad) {
+  const auto model = open_model("model_3");
+  const SweepPlan plan = parse_sweep(head + "[analysis]\nkind = \"static\"\ntargets = [\"B4\"]\n"
+                                            "[[axes]]\nname = \"load\"\nvalues = [3, 12]\n"
+                                            "[[axes]]\nname = \"kj\"\nvalues = [800, 3000]\n",
+                                     "s.toml");
+  const SweepEvaluator e(plan, *model, sweep_parameters(plan, *model));
+  std::vector<PointResult> r;
+  for (size_t i = 0; i < e.size(); ++i) r.push_back(e.evaluate(i)), ASSERT_TRUE(r.back().ok) << r.back().error;
+  // statics are linear: four times the load, four times the reaction and the deflection
+  for (size_t k = 0; k < 2; ++k) {
+    EXPECT_NEAR(r[2 + k].outputs[0], 4 * r[k].outputs[0], 1e-12 * std::abs(r[k].outputs[0]));
+    EXPECT_NEAR(r[2 + k].outputs[1], 4 * r[k].outputs[1], 1e-12 * std::abs(r[k].outputs[1]));
+  }
+  // a stiffer incudo-stapedial joint changes the deflection of the lenticular process B4
+  EXPECT_GT(std::abs(r[0].outputs[1] - r[1].outputs[1]), 1e-3 * std::abs(r[0].outputs[1]));
+  // and point 3 is StaticCalibration's own answer at those parameters
+  std::vector<double> p = model->parameter_defaults();
+  for (int i = 0; i < model->n_parameters(); ++i)
+    if (model->parameter_names()[static_cast<size_t>(i)] == "kj") p[static_cast<size_t>(i)] = 3000;
+  const StaticCalibration cal(*model, p, CalibrationOptions{});
+  const LockedStatics s = cal.locked(12);
+  EXPECT_EQ(r[3].outputs[0], s.R(cal.joint()));
+  EXPECT_EQ(r[3].outputs[1], cal.measurement_row("B4").dot(s.z));
 }
 
 TEST(SweepStream, ReadsBackTheDoublesAndDropsATruncatedLastLine) {
