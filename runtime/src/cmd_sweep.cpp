@@ -6,9 +6,12 @@
 // Exit status: 0 when every point succeeded; 1 on an error before any point ran (a bad
 // sweep file, an unknown parameter: nothing is written); 100 + the number of failed
 // points (at most 255) when some failed — their errors are in the metadata.
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <thread>
 
 #include "cli.hpp"

@@ -265,7 +265,10 @@ TEST(SweepPoints, StaticPointsAreTheCalibrationsLockedStaticsAndLinearInTheLoad)
                                      "s.toml");
   const SweepEvaluator e(plan, *model, sweep_parameters(plan, *model));
   std::vector<PointResult> r;
-  for (size_t i = 0; i < e.size(); ++i) r.push_back(e.evaluate(i)), ASSERT_TRUE(r.back().ok) << r.back().error;
+  for (size_t i = 0; i < e.size(); ++i) {
+    r.push_back(e.evaluate(i));
+    ASSERT_TRUE(r.back().ok) << r.back().error;
+  }
   // statics are linear: four times the load, four times the reaction and the deflection
   for (size_t k = 0; k < 2; ++k) {
     EXPECT_NEAR(r[2 + k].outputs[0], 4 * r[k].outputs[0], 1e-12 * std::abs(r[k].outputs[0]));
