@@ -192,7 +192,7 @@ void run_mpi(const SweepArguments& a) {
     exit_status = 1;
     return;
   }
-  // under mpirun a rank is a core: one computing thread per rank unless told otherwise
+  // under mpirun a rank is a core: rank 0 computes on one thread unless told otherwise
   const int threads = a.threads > 0 ? a.threads : 1;
   const auto start = std::chrono::steady_clock::now();
   Progress progress("ossicle: sweep " + s.plan.name, !a.quiet && mpi.rank() == 0);
@@ -212,7 +212,7 @@ void register_sweep_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("sweep", "an analysis over axes and sampled parameter designs, on threads and MPI ranks, resumable");
   cmd->add_option("sweep", a.file, "the sweep file (TOML, format = \"ossicle-sweep/1\"; see runtime/examples/)")->required();
   cmd->add_option("--out", a.out_dir, "directory for the stream and the results")->capture_default_str();
-  cmd->add_option("--threads", a.threads, "worker threads (default: every core; under mpirun: 1 per rank)");
+  cmd->add_option("--threads", a.threads, "worker threads (default: every core; under mpirun: rank 0's computing threads, default 1, the other ranks compute one point at a time)");
   cmd->add_flag("--resume", a.resume, "continue from the stream in --out: skip the points it has");
   cmd->add_flag("--hdf5", a.hdf5, "also write the results as HDF5");
   cmd->add_option("--cache", a.cache_dir, "where compiled user models are kept (default: ~/.cache/ossicle)");
