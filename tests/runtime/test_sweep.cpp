@@ -491,4 +491,29 @@ TEST(SweepProgram, Hdf5HoldsTheSameNumbers) {
 #endif
 }
 
+TEST(SweepProgram, TheExamplesAreValidAndTheSensitivityStudyRuns) {
+  const auto model3 = open_model("model_3");
+  for (const char* name : {"joint_map_model_3", "ligament_sensitivity_model_3"}) {
+    const SweepPlan plan = read_sweep(source("runtime/examples/" + std::string(name) + ".sweep.toml"));
+    EXPECT_EQ(plan.name, name);
+    const SweepEvaluator e(plan, *model3, sweep_parameters(plan, *model3));
+    EXPECT_GT(e.size(), 1u);
+  }
+  TempDir dir;
+  const Outcome r = run_program("sweep " + ShellQuoted(source("runtime/examples/ligament_sensitivity_model_3.sweep.toml")) +
+                                    " -q --out " + ShellQuoted(dir.path().string()), dir.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  const Csv c = read_csv(dir.path() / "ligament_sensitivity_model_3.sobol.csv");
+  ASSERT_EQ(c.rows.size(), 2u * 5u);  // two outputs, five stiffnesses
+  double first_sum = 0;
+  for (size_t k = 0; k < 5; ++k) first_sum += c.rows[k][2];
+  EXPECT_LT(first_sum, 1.1);  // first-order indices add up to at most 1 (estimation error aside)
+  for (const auto& row : c.rows) {
+    EXPECT_GE(row[5], 0.0);                        // Jansen's total index is a mean of squares
+    EXPECT_GE(row[5], row[2] - 0.05);              // ST >= S1
+    EXPECT_LE(row[3], row[2]);                     // the interval holds the estimate
+    EXPECT_GE(row[4], row[2]);
+  }
+}
+
 }  // namespace
