@@ -152,7 +152,10 @@ Eigen::Matrix3d second_moment(const Eigen::Matrix3d& inertia) {
 // The model with the --set values in place of its own (checked: known, given once).
 ModelDef with_values(ModelDef def, const std::vector<std::pair<std::string, double>>& set) {
   std::set<std::string> seen;
-  for (const auto& [name, value] : set) {
+  for (const auto& assignment : set) {
+    // not a structured binding: clang 14 cannot capture one in a lambda (C++20)
+    const std::string& name = assignment.first;
+    const double value = assignment.second;
     const auto it = std::find_if(def.parameters.begin(), def.parameters.end(),
                                  [&](const ParameterDef& p) { return p.name == name; });
     if (it == def.parameters.end()) {
@@ -273,7 +276,9 @@ Fitter::Fitter(const ModelDef& def, const PublishedTable& table, const FitOption
     free_[k] = false;
     held_[k] = "--fix";
   }
-  for (const auto& [n, value] : options.set) {
+  for (const auto& assignment : options.set) {
+    const std::string& n = assignment.first;  // (clang 14 cannot capture a structured binding)
+    const double value = assignment.second;
     const std::size_t k = index(n, "--set");
     const auto in = [&](const std::vector<std::string>& list) {
       return std::find(list.begin(), list.end(), n) != list.end();
