@@ -6,10 +6,12 @@
 #include <cmath>
 #include <stdexcept>
 #include <functional>
+#include <iterator>
 #include <set>
 #include <sstream>
 
 #include "errors.hpp"
+#include "expression_limits.hpp"
 
 namespace ossicle {
 
@@ -107,9 +109,19 @@ double number_of(const std::string& item, const std::string& text) {
   return v;
 }
 
+// The functions a model may call. GiNaC's default table has every function it knows,
+// and some evaluate exactly as they are read: factorial(10^9), binomial(...), tgamma(...)
+// and pow(2, 10^10) would never finish (see expression_limits.hpp).
 const GiNaC::prototype_table& prototypes() {
   static const GiNaC::prototype_table table = [] {
-    GiNaC::prototype_table t = GiNaC::get_default_reader();
+    const char* const kAllowed[] = {"sin",   "cos",   "tan",   "asin",  "acos", "atan",
+                                    "atan2", "sinh",  "cosh",  "tanh",  "asinh", "acosh",
+                                    "atanh", "exp",   "log",   "sqrt",  "abs",  "csgn",
+                                    "step"};
+    GiNaC::prototype_table t;
+    for (const auto& [key, reader] : GiNaC::get_default_reader())
+      if (std::find(std::begin(kAllowed), std::end(kAllowed), key.first) != std::end(kAllowed))
+        t[key] = reader;
     t[std::make_pair(std::string("sign"), std::size_t{1})] = read_sign;
     return t;
   }();
@@ -201,7 +213,10 @@ System::System(const ModelDef& def, const Restriction& restriction) : def_(def) 
       throw ModelError(model_where, restricted + ": coordinate '" + l.coordinate +
                                         "' is locked twice");
   }
-  for (const auto& [name, value] : restriction.substitutions) {
+  for (const auto& substitution : restriction.substitutions) {
+    // not a structured binding: clang 14 cannot capture one in the lambda (C++20)
+    const std::string& name = substitution.first;
+    const double value = substitution.second;
     const bool known = std::any_of(def.parameters.begin(), def.parameters.end(),
                                    [&](const ParameterDef& k) { return k.name == name; });
     if (!known)
@@ -329,6 +344,8 @@ GiNaC::exmap System::default_values() const {
 
 ex System::scalar(const Expression& e, const std::string& what, const Dimension* expected) const {
   if (e.empty()) throw ModelError(e.where, what + " is empty");
+  if (const std::string problem = expression_text_problem(e.text); !problem.empty())
+    throw ModelError(e.where, "cannot read " + what + ": " + problem);
   ex result;
   try {
     GiNaC::parser reader(const_cast<GiNaC::symtab&>(table_), true, prototypes());
@@ -339,6 +356,8 @@ ex System::scalar(const Expression& e, const std::string& what, const Dimension*
     why = why.substr(0, why.find('\n'));
     throw ModelError(e.where, "cannot read " + what + " '" + e.text + "': " + why);
   }
+  if (const std::string problem = parsed_expression_problem(result); !problem.empty())
+    throw ModelError(e.where, "cannot read " + what + " '" + e.text + "': " + problem);
   const Dimension d = dimension_of(result, e.where);
   // a bare number is taken to be in the coherent unit of whatever is expected
   if (expected && d != *expected && !GiNaC::is_a<GiNaC::numeric>(result))
@@ -828,11 +847,19 @@ void System::validate_defaults() const {
   GiNaC::exmap at = default_values();
   for (const Coordinate& c : coordinates) at[c.q] = c.reference;
   auto number = [&](const ex& e, const SourceLocation& w, const std::string& what) {
-    const ex v = e.subs(at).evalf();
+    ex v;
+    double x = 0;
+    try {
+      v = e.subs(at).evalf();
+      if (GiNaC::is_a<GiNaC::numeric>(v) && GiNaC::ex_to<GiNaC::numeric>(v).is_real())
+        x = GiNaC::ex_to<GiNaC::numeric>(v).to_double();
+    } catch (const std::exception& error) {  // CLN's overflow of exp(exp(100)) and the like
+      throw ModelError(w, what + " cannot be evaluated at the default parameters: " + error.what());
+    }
     if (!GiNaC::is_a<GiNaC::numeric>(v) || !GiNaC::ex_to<GiNaC::numeric>(v).is_real())
       throw ModelError(w, what + " does not evaluate to a real number at the default parameters "
                                "(it may depend only on parameters)");
-    return GiNaC::ex_to<GiNaC::numeric>(v).to_double();
+    return x;
   };
   auto only_parameters = [&](const ex& e, const SourceLocation& w, const std::string& what) {
     for (const Coordinate& c : coordinates)

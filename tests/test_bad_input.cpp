@@ -105,6 +105,15 @@ const BadCase kCases[] = {
     // GiNaC's parser reads I, Pi, Euler and Catalan as its constants whatever the symbol
     // table says, so a parameter of that name would silently not be the parameter.
     {"parameter_named_like_constant", {"'I'", "constant"}},
+    // Limits that keep GiNaC's reader finite (generator/expression_limits.hpp): each of
+    // these would otherwise recurse, compute for ever or expand to millions of terms.
+    {"deep_parentheses", {"mass of body 'rod'", "nested more than 32 deep"}},
+    {"huge_exponent", {"mass of body 'rod'", "exponent after 'm*2^'", "at most 64"}},
+    {"power_tower", {"mass of body 'rod'", "powers of powers", "beyond 64"}},
+    {"chained_power", {"mass of body 'rod'", "chained power"}},
+    {"unknown_function", {"mass of body 'rod'", "factorial"}},
+    {"expression_too_long", {"mass of body 'rod'", "4199 characters; expected at most 4000"}},
+    {"expansion_too_large", {"position of point 'G'", "more than 100000 terms"}},
 };
 
 // Names the case in test names and failure messages (not the default: its bytes).
@@ -207,6 +216,40 @@ TEST(BadInvocation, UsageErrorsExitWithTwo) {
   const Outcome run = Generate("", tmp);  // literally no arguments: the usage text
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_NE(run.err.find("usage: ossicle-generate"), std::string::npos) << run.err;
+}
+
+// Option values are read whole and checked: each bad one is named in the message, the
+// exit code says which kind of error it is, and nothing is written.
+struct BadOption {
+  const char* args;
+  int exit_code;
+  const char* message;
+};
+
+TEST(BadInvocation, OptionValuesAreNamedInTheMessage) {
+  const BadOption kOptionCases[] = {
+      {"tests/bad_models/base.toml --states 5x", 2, "--states: expected an integer from 1 to 100000, got '5x'"},
+      {"tests/bad_models/base.toml --states -3", 2, "--states: expected an integer from 1 to 100000, got '-3'"},
+      {"tests/bad_models/base.toml --tolerance -1", 2, "--tolerance: expected a positive number, got '-1'"},
+      {"tests/bad_models/base.toml --tolerance nan", 2, "--tolerance: expected a positive number, got 'nan'"},
+      {"--chain 0", 2, "--chain: expected an integer from 1 to 100, got '0'"},
+      {"--chain 100000", 2, "--chain: expected an integer from 1 to 100, got '100000'"},
+      {"tests/bad_models/base.toml --lock", 2, "--lock needs a value"},
+      {"tests/bad_models/base.toml --lock 1q", 2, "--lock '1q': expected NAME or NAME=VALUE"},
+      {"tests/bad_models/base.toml --set g=fast", 2, "--set 'g': 'fast' is not a finite number"},
+      {"tests/bad_models/base.toml --lock q9", 1, "cannot lock 'q9'"},
+      {"tests/bad_models/base.toml --set G=1", 1, "cannot set 'G': not a parameter of the model"},
+  };
+  for (const BadOption& c : kOptionCases) {
+    TempDir tmp;
+    const fs::path out = tmp.path() / "out";
+    fs::create_directory(out);
+    // --out first: a case may end with an option that lacks its value
+    const Outcome run = Generate("--out " + ShellQuoted(out.string()) + " " + c.args, tmp);
+    EXPECT_EQ(run.exit_code, c.exit_code) << "args: " << c.args << "\n" << run.err;
+    EXPECT_NE(run.err.find(c.message), std::string::npos) << "args: " << c.args << "\n" << run.err;
+    EXPECT_TRUE(fs::is_empty(out)) << "args: " << c.args << ": " << Join(Contents(out));
+  }
 }
 
 }  // namespace
