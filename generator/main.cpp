@@ -2,10 +2,12 @@
 // method and by Lagrange's, checks that they agree, and writes the C++ kernels and the
 // printed linear equations. Nothing is written unless every step succeeds.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <stdexcept>
 #include <string>
 
 #include "chain.hpp"
@@ -35,6 +37,34 @@ void usage(std::ostream& out) {
          "  --quiet          print nothing but errors\n";
 }
 
+// Option values are read whole: std::stoi would take "5x" for 5 and "-3" states would
+// silently skip the cross-check. Throws std::invalid_argument saying what is expected.
+int integer_in(const std::string& text, int lo, int hi) {
+  std::size_t used = 0;
+  long v = 0;
+  try {
+    v = std::stol(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || v < lo || v > hi)
+    throw std::invalid_argument("expected an integer from " + std::to_string(lo) + " to " +
+                                std::to_string(hi) + ", got '" + text + "'");
+  return static_cast<int>(v);
+}
+double positive_number(const std::string& text) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || !(v > 0) || !std::isfinite(v))
+    throw std::invalid_argument("expected a positive number, got '" + text + "'");
+  return v;
+}
+
 double since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -60,9 +90,10 @@ int main(int argc, char** argv) {
     try {
       if (a == "--out") out_dir = value();
       else if (a == "--source-name") source_name = value();
-      else if (a == "--states") states = std::stoi(value());
-      else if (a == "--tolerance") tolerance = std::stod(value());
-      else if (a == "--chain") chain = std::stoi(value());
+      else if (a == "--states") states = integer_in(value(), 1, 100000);
+      else if (a == "--tolerance") tolerance = positive_number(value());
+      // the benchmark goes to 10 links; a thousand would derive for hours
+      else if (a == "--chain") chain = integer_in(value(), 1, 100);
       else if (a == "--symbolic") symbolic = true;  // the default; kept for scripts
       else if (a == "--no-symbolic") symbolic = false;
       else if (a == "--lock" || a == "--set") {
@@ -90,8 +121,8 @@ int main(int argc, char** argv) {
         std::cerr << "ossicle-generate: more than one model file given\n";
         return 2;
       }
-    } catch (const std::exception&) {
-      std::cerr << "ossicle-generate: " << a << ": not a number\n";
+    } catch (const std::exception& e) {
+      std::cerr << "ossicle-generate: " << a << ": " << e.what() << "\n";
       return 2;
     }
   }
