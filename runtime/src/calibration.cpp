@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "state_set.hpp"
+#include "text_file.hpp"
 
 namespace ossicle::runtime {
 namespace {
@@ -123,11 +124,7 @@ LoadDeflection parse_load_deflection(const std::string& text, const std::string&
 }
 
 LoadDeflection read_load_deflection(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument(path + ": cannot read the load-deflection file");
-  std::stringstream s;
-  s << in.rdbuf();
-  return parse_load_deflection(s.str(), path);
+  return parse_load_deflection(read_text_file(path, "load-deflection file"), path);
 }
 
 StaticCalibration::StaticCalibration(const Dynamics& model, const std::vector<double>& p,

@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "text_file.hpp"
+
 namespace ossicle::runtime {
 namespace {
 
@@ -102,7 +104,8 @@ class Waveform : public Pressure {
     const size_t k = static_cast<size_t>(it - t_.begin());
     if (k == 0) return p_.front();
     const double s = (t - t_[k - 1]) / (t_[k] - t_[k - 1]);
-    return p_[k - 1] + s * (p_[k] - p_[k - 1]);
+    // weighted, not p0 + s (p1 - p0): the difference of two large samples may overflow
+    return (1 - s) * p_[k - 1] + s * p_[k];
   }
   std::vector<double> breakpoints() const override { return {t_.front(), t_.back()}; }
   std::string describe() const override {
@@ -136,6 +139,7 @@ double parse_frequency_hz(const std::string& text) {
   else if (unit != "Hz" && !unit.empty())
     throw std::invalid_argument("frequency '" + text + "': unit must be Hz or kHz");
   if (!(x > 0)) throw std::invalid_argument("frequency '" + text + "': must be positive");
+  if (!std::isfinite(x)) throw std::invalid_argument("frequency '" + text + "': out of range");
   return x;
 }
 
@@ -150,11 +154,16 @@ double parse_time_s(const std::string& text) {
 
 double parse_pressure_pa(const std::string& text) {
   auto [x, unit] = split_number(text, "pressure");
-  if (unit == "dB" || unit == "dBSPL") return reference_pressure * std::pow(10.0, x / 20.0);
-  if (unit == "Pa") return x;
-  if (unit == "mPa") return x * 1e-3;
-  if (unit == "kPa") return x * 1e3;
-  throw std::invalid_argument("pressure '" + text + "': unit must be dB (SPL), Pa, mPa or kPa");
+  double pa = 0;
+  if (unit == "dB" || unit == "dBSPL") pa = reference_pressure * std::pow(10.0, x / 20.0);
+  else if (unit == "Pa") pa = x;
+  else if (unit == "mPa") pa = x * 1e-3;
+  else if (unit == "kPa") pa = x * 1e3;
+  else throw std::invalid_argument("pressure '" + text + "': unit must be dB (SPL), Pa, mPa or kPa");
+  // 7000dB is a finite number of decibels but no finite pressure
+  if (!std::isfinite(pa) || !std::isfinite(std::sqrt(2.0) * pa))
+    throw std::invalid_argument("pressure '" + text + "': out of range");
+  return pa;
 }
 
 double parse_tone_amplitude_pa(const std::string& text) {
@@ -193,8 +202,11 @@ std::unique_ptr<Pressure> make_click(const std::string& spec) {
 }
 
 std::unique_ptr<Pressure> make_waveform(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument(path + ": cannot read the waveform file");
+  return parse_waveform(read_text_file(path, "waveform file"), path);
+}
+
+std::unique_ptr<Pressure> parse_waveform(std::string_view text, const std::string& path) {
+  std::istringstream in{std::string(text)};
   std::vector<double> t, p;
   std::string line;
   int number = 0;

@@ -9,6 +9,7 @@
 
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace ossicle::runtime {
@@ -44,6 +45,9 @@ std::unique_ptr<Pressure> make_click(const std::string& spec);
 // --waveform FILE.csv: two columns, time in ms and pressure in Pa, increasing times;
 // a header line is allowed; linear between samples, zero outside.
 std::unique_ptr<Pressure> make_waveform(const std::string& path);
+// The same from the file's text (tests, the fuzzer); `source_name` stands for the file in
+// messages ("name:line: ...") and in the description.
+std::unique_ptr<Pressure> parse_waveform(std::string_view text, const std::string& source_name);
 // no input
 std::unique_ptr<Pressure> make_silence();
 

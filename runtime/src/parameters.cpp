@@ -5,6 +5,7 @@
 #include <toml++/toml.h>
 
 #include "numbers.hpp"
+#include "text_file.hpp"
 
 namespace ossicle::runtime {
 namespace {
@@ -29,6 +30,37 @@ std::optional<double> number(const toml::node& node) {
 
 }  // namespace
 
+std::vector<ParameterSetting> parse_parameter_file(std::string_view text, const std::string& file) {
+  toml::table doc;
+  try {
+    doc = toml::parse(text, std::string_view(file));
+  } catch (const toml::parse_error& e) {
+    throw std::invalid_argument(file + ":" + std::to_string(e.source().begin.line) + ": " +
+                                std::string(e.description()));
+  }
+  std::vector<ParameterSetting> settings;
+  auto where = [&](const toml::node& node) { return file + ":" + std::to_string(node.source().begin.line) + ": "; };
+  auto table_entries = [&](const toml::table& t) {
+    for (const auto& [key, node] : t) {
+      if (key.str() == "parameters" && (node.is_table() || node.is_array())) continue;
+      const auto x = number(node);
+      if (!x) throw std::invalid_argument(where(node) + std::string(key.str()) + ": expected a number");
+      settings.push_back({std::string(key.str()), *x, where(node)});
+    }
+  };
+  table_entries(doc);
+  if (const auto* t = doc["parameters"].as_table()) table_entries(*t);
+  if (const auto* a = doc["parameters"].as_array())
+    for (const auto& node : *a) {
+      const auto* e = node.as_table();
+      const auto name = e ? (*e)["name"].value<std::string>() : std::nullopt;
+      const auto x = e ? (*e)["value"].value<double>() : std::nullopt;
+      if (!name || !x) throw std::invalid_argument(where(node) + "[[parameters]] needs name and a numeric value");
+      settings.push_back({*name, *x, where(node)});
+    }
+  return settings;
+}
+
 ParameterValues resolve_parameters(const Dynamics& model, const std::string& file,
                                    const std::vector<std::string>& assignments) {
   ParameterValues v;
@@ -44,32 +76,8 @@ ParameterValues resolve_parameters(const Dynamics& model, const std::string& fil
     v.sources[static_cast<size_t>(i)] = source;
   };
   if (!file.empty()) {
-    toml::table doc;
-    try {
-      doc = toml::parse_file(file);
-    } catch (const toml::parse_error& e) {
-      throw std::invalid_argument(file + ":" + std::to_string(e.source().begin.line) + ": " +
-                                  std::string(e.description()));
-    }
-    auto where = [&](const toml::node& node) { return file + ":" + std::to_string(node.source().begin.line) + ": "; };
-    auto table_entries = [&](const toml::table& t) {
-      for (const auto& [key, node] : t) {
-        if (key.str() == "parameters" && (node.is_table() || node.is_array())) continue;
-        const auto x = number(node);
-        if (!x) throw std::invalid_argument(where(node) + std::string(key.str()) + ": expected a number");
-        set(where(node), std::string(key.str()), *x, file);
-      }
-    };
-    table_entries(doc);
-    if (const auto* t = doc["parameters"].as_table()) table_entries(*t);
-    if (const auto* a = doc["parameters"].as_array())
-      for (const auto& node : *a) {
-        const auto* e = node.as_table();
-        const auto name = e ? (*e)["name"].value<std::string>() : std::nullopt;
-        const auto x = e ? (*e)["value"].value<double>() : std::nullopt;
-        if (!name || !x) throw std::invalid_argument(where(node) + "[[parameters]] needs name and a numeric value");
-        set(where(node), *name, *x, file);
-      }
+    for (const ParameterSetting& s : parse_parameter_file(read_text_file(file, "parameter file"), file))
+      set(s.where, s.name, s.value, file);
   }
   for (const auto& a : assignments) {
     const auto eq = a.find('=');

@@ -14,6 +14,7 @@
 #include "emit.hpp"
 #include "errors.hpp"
 #include "model_file.hpp"
+#include "text_file.hpp"
 #include "version.hpp"
 #include "write_files.hpp"
 
@@ -27,13 +28,7 @@ namespace {
 
 std::string last_action;
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::invalid_argument(path + ": cannot read the model file");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string read_text(const std::string& path) { return read_text_file(path, "model file"); }
 
 std::string shell_quoted(const std::string& s) {
   std::string q = "'";
