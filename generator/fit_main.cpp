@@ -10,6 +10,7 @@
 #include "fit.hpp"
 #include "fit_report.hpp"
 #include "model_file.hpp"
+#include "option_values.hpp"
 #include "system.hpp"
 #include "write_files.hpp"
 
@@ -117,13 +118,13 @@ int main(int argc, char** argv) {
       } else if (a == "--as-printed")
         options.as_printed = true;
       else if (a == "--relative")
-        options.relative_tolerance = std::stod(value());
+        options.relative_tolerance = number_option(value(), 0);
       else if (a == "--hold-weight")
-        options.hold_weight = std::stod(value());
+        options.hold_weight = number_option(value(), 0, true);
       else if (a == "--max-length")
-        options.max_length = std::stod(value());
+        options.max_length = number_option(value(), 0);
       else if (a == "--max-iterations")
-        options.max_iterations = std::stoi(value());
+        options.max_iterations = integer_option(value(), 0, 1000000);
       else if (a == "--residuals")
         residuals = value();
       else if (a == "--emit-table")
@@ -145,8 +146,8 @@ int main(int argc, char** argv) {
         std::cerr << "ossicle-fit: more than one model file given\n";
         return 2;
       }
-    } catch (const std::exception&) {
-      std::cerr << "ossicle-fit: " << a << ": not a number\n";
+    } catch (const std::exception& e) {
+      std::cerr << "ossicle-fit: " << a << ": " << e.what() << "\n";
       return 2;
     }
   }

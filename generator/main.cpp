@@ -15,6 +15,7 @@
 #include "emit.hpp"
 #include "errors.hpp"
 #include "model_file.hpp"
+#include "option_values.hpp"
 #include "version.hpp"
 #include "write_files.hpp"
 
@@ -35,34 +36,6 @@ void usage(std::ostream& out) {
          "  --set P1=V,...   substitute parameters by numbers (e.g. beta=0 for model 1)\n"
          "  --print          print the linear equations to stdout\n"
          "  --quiet          print nothing but errors\n";
-}
-
-// Option values are read whole: std::stoi would take "5x" for 5 and "-3" states would
-// silently skip the cross-check. Throws std::invalid_argument saying what is expected.
-int integer_in(const std::string& text, int lo, int hi) {
-  std::size_t used = 0;
-  long v = 0;
-  try {
-    v = std::stol(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size() || v < lo || v > hi)
-    throw std::invalid_argument("expected an integer from " + std::to_string(lo) + " to " +
-                                std::to_string(hi) + ", got '" + text + "'");
-  return static_cast<int>(v);
-}
-double positive_number(const std::string& text) {
-  std::size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size() || !(v > 0) || !std::isfinite(v))
-    throw std::invalid_argument("expected a positive number, got '" + text + "'");
-  return v;
 }
 
 double since(std::chrono::steady_clock::time_point t0) {
@@ -90,10 +63,10 @@ int main(int argc, char** argv) {
     try {
       if (a == "--out") out_dir = value();
       else if (a == "--source-name") source_name = value();
-      else if (a == "--states") states = integer_in(value(), 1, 100000);
-      else if (a == "--tolerance") tolerance = positive_number(value());
+      else if (a == "--states") states = integer_option(value(), 1, 100000);
+      else if (a == "--tolerance") tolerance = number_option(value(), 0);
       // the benchmark goes to 10 links; a thousand would derive for hours
-      else if (a == "--chain") chain = integer_in(value(), 1, 100);
+      else if (a == "--chain") chain = integer_option(value(), 1, 100);
       else if (a == "--symbolic") symbolic = true;  // the default; kept for scripts
       else if (a == "--no-symbolic") symbolic = false;
       else if (a == "--lock" || a == "--set") {

@@ -497,6 +497,26 @@ TEST(FitCommand, ClearErrors) {
   EXPECT_NE(r.out.find("--published"), std::string::npos);
 }
 
+// Option values are read whole and in range; the message names the option and the value.
+TEST(FitCommand, OptionValuesAreCheckedWhole) {
+  TempDir tmp;
+  const std::string base = kRocker + " --published " + kRockerTable;
+  const std::pair<const char*, const char*> kCases[] = {
+      {" --max-iterations 5x", "--max-iterations: expected an integer from 0 to 1000000, got '5x'"},
+      {" --max-iterations -1", "--max-iterations: expected an integer from 0 to 1000000, got '-1'"},
+      {" --relative 0", "--relative: expected a positive number, got '0'"},
+      {" --hold-weight -1", "--hold-weight: expected a non-negative number, got '-1'"},
+      {" --max-length inf", "--max-length: expected a positive number, got 'inf'"},
+      {" --map q1", "--map q1: expected <model coordinate>=<table coordinate>"},
+      {" --relative", "--relative needs a value"},
+  };
+  for (const auto& [args, message] : kCases) {
+    const Outcome r = Fit(base + args, tmp);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos) << args << "\n" << r.err;
+  }
+}
+
 // --- (d) the model-2 draft against the thesis's model 2 ------------------------------------
 
 TEST(FitModel2, DraftFitMakesNoResidualWorseAndNamesWhatIsNotIdentified) {
