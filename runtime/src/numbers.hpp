@@ -2,6 +2,7 @@
 // trailing characters, no silent truncation of "1e-3x" to 1e-3).
 #pragma once
 
+#include <cmath>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -10,7 +11,9 @@
 
 namespace ossicle::runtime {
 
-// "inf" is accepted (an unbounded threshold); throws std::invalid_argument naming `what`
+// "inf" is accepted (an unbounded threshold); throws std::invalid_argument naming `what`.
+// Any other non-finite text is refused: std::stod reads "nan", "-inf" and "INFINITY", and
+// a NaN initial state or load would run to NaN results without an error (fuzz-found).
 inline double parse_number(const std::string& text, const std::string& what) {
   if (text == "inf") return std::numeric_limits<double>::infinity();
   size_t used = 0;
@@ -20,7 +23,7 @@ inline double parse_number(const std::string& text, const std::string& what) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used == 0 || used != text.size())
+  if (used == 0 || used != text.size() || !std::isfinite(x))
     throw std::invalid_argument(what + ": '" + text + "' is not a number");
   return x;
 }

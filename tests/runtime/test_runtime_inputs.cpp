@@ -4,9 +4,11 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 
 #include "../support.hpp"
 #include "inputs.hpp"
+#include "numbers.hpp"
 #include "parameters.hpp"
 #include "published.hpp"
 #include "runtime_support.hpp"
@@ -69,6 +71,49 @@ TEST(Inputs, WaveformFilesAreReadStrictly) {
   EXPECT_NE(message("0,0\n1,1\n1,2\n").find("times must increase"), std::string::npos);
   EXPECT_NE(message("0,0\n").find("at least two samples"), std::string::npos);
   EXPECT_THROW(make_waveform(dir.path().string() + "/missing.csv"), std::invalid_argument);
+}
+
+// Regressions of the input fuzzers (tests/fuzz/) and the range limits beside them.
+TEST(Inputs, NonFiniteNumbersAndQuantitiesAreRefused) {
+  EXPECT_EQ(parse_number("inf", "x"), std::numeric_limits<double>::infinity());  // documented
+  for (const char* text : {"nan", "-inf", "INFINITY", "-nan", "1e999"}) {  // nan: fuzz-found
+    try {
+      parse_number(text, "--threshold z9");
+      ADD_FAILURE() << text << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("--threshold z9: '" + std::string(text) + "' is not a number"),
+                std::string::npos) << e.what();
+    }
+  }
+  auto message = [](auto parse, const std::string& text) {
+    try {
+      parse(text);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message(parse_pressure_pa, "7000dB"), "pressure '7000dB': out of range");
+  EXPECT_EQ(message(parse_tone_amplitude_pa, "1.7e308Pa"), "pressure '1.7e308Pa': out of range");
+  EXPECT_EQ(message(parse_frequency_hz, "1e308kHz"), "frequency '1e308kHz': out of range");
+  // between two huge samples of opposite sign the pressure stays finite
+  const auto w = parse_waveform("0,1.7e308\n1,-1.7e308\n", "big.csv");
+  EXPECT_TRUE(std::isfinite(w->at(0.5e-3)));
+  EXPECT_NEAR(w->at(0.5e-3), 0.0, 1e295);
+}
+
+TEST(Parameters, FileTextIsReadWithFileAndLine) {
+  const auto settings = parse_parameter_file("# c\nAd = 55\n[parameters]\nbeta = -1\n", "p.toml");
+  ASSERT_EQ(settings.size(), 2u);
+  EXPECT_EQ(settings[0].name, "Ad");
+  EXPECT_EQ(settings[0].where, "p.toml:2: ");
+  EXPECT_EQ(settings[1].value, -1.0);
+  try {
+    parse_parameter_file("Ad = \"sixty\"\n", "p.toml");
+    ADD_FAILURE() << "a string was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "p.toml:1: Ad: expected a number");
+  }
 }
 
 TEST(Parameters, DefaultsFileAndCommandLineInThatOrder) {
