@@ -6,6 +6,13 @@
 # they are committed). The build regenerates them when the model file or the generator
 # changes; the generator rewrites a file only when its content changes, so an
 # up-to-date tree is left untouched (and the drift test checks it is up to date).
+#
+# OSSICLE_REGENERATE=OFF compiles the committed kernels of generated/ as they are, without
+# running the generator on them: the sanitizer build does so, because there the generator
+# is instrumented and re-deriving the middle-ear models took most of CI's time, while the
+# Release build (regenerating, with the drift test) already checks that they are current.
+# Kernels that live only in the build tree (tests, benchmarks) are always generated.
+option(OSSICLE_REGENERATE "Regenerate the committed kernels of generated/ when their inputs change" ON)
 function(add_generated_model name)
   cmake_parse_arguments(ARG "" "MODEL;CHAIN;OUTPUT_DIR" "" ${ARGN})
   set(committed FALSE)
@@ -21,21 +28,29 @@ function(add_generated_model name)
     set(input ${model_name})
     set(depends ${ARG_MODEL} ossicle-generate)
   endif()
+  set(regenerate TRUE)
+  if(committed AND NOT OSSICLE_REGENERATE)
+    set(regenerate FALSE)
+  endif()
   set(stamp ${CMAKE_CURRENT_BINARY_DIR}/${name}.generated.stamp)
-  add_custom_command(
-    OUTPUT ${stamp}
-    BYPRODUCTS ${ARG_OUTPUT_DIR}/${name}.hpp ${ARG_OUTPUT_DIR}/${name}.cpp
-               ${ARG_OUTPUT_DIR}/${name}.eqs.txt
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${ARG_OUTPUT_DIR}
-    COMMAND $<TARGET_FILE:ossicle-generate> ${input} --out ${ARG_OUTPUT_DIR} --quiet
-    COMMAND ${CMAKE_COMMAND} -E touch ${stamp}
-    DEPENDS ${depends}
-    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-    COMMENT "Deriving and emitting model ${name}"
-    VERBATIM)
-  add_custom_target(ossicle_generate_${name} DEPENDS ${stamp})
+  if(regenerate)
+    add_custom_command(
+      OUTPUT ${stamp}
+      BYPRODUCTS ${ARG_OUTPUT_DIR}/${name}.hpp ${ARG_OUTPUT_DIR}/${name}.cpp
+                 ${ARG_OUTPUT_DIR}/${name}.eqs.txt
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${ARG_OUTPUT_DIR}
+      COMMAND $<TARGET_FILE:ossicle-generate> ${input} --out ${ARG_OUTPUT_DIR} --quiet
+      COMMAND ${CMAKE_COMMAND} -E touch ${stamp}
+      DEPENDS ${depends}
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+      COMMENT "Deriving and emitting model ${name}"
+      VERBATIM)
+    add_custom_target(ossicle_generate_${name} DEPENDS ${stamp})
+  endif()
   add_library(ossicle_model_${name} STATIC ${ARG_OUTPUT_DIR}/${name}.cpp)
-  add_dependencies(ossicle_model_${name} ossicle_generate_${name})
+  if(regenerate)
+    add_dependencies(ossicle_model_${name} ossicle_generate_${name})
+  endif()
   target_include_directories(ossicle_model_${name} PUBLIC ${ARG_OUTPUT_DIR}
                                                           ${PROJECT_SOURCE_DIR}/runtime/include)
   set_target_properties(ossicle_model_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -27,9 +27,15 @@ function(ossicle_test name)
 endfunction()
 
 ossicle_test(test_model_file)
+ossicle_test(test_expression_limits)
 ossicle_test(test_bad_input)
 ossicle_test(test_program)
-ossicle_test(test_drift)
+# The drift test re-derives every bundled model: only where they are regenerated (in the
+# sanitizer build, OSSICLE_REGENERATE=OFF, the committed kernels are compiled as they are).
+if(OSSICLE_REGENERATE)
+  ossicle_test(test_drift)
+  add_dependencies(test_drift ossicle-generate)
+endif()
 ossicle_test(test_closed_forms)
 ossicle_test(test_kane_lagrange)
 ossicle_test(test_christoffel)
@@ -42,9 +48,8 @@ ossicle_test(test_constraints)
 ossicle_test(test_units)
 ossicle_test(test_embedding)
 ossicle_test(test_published_residuals)
-# test_bad_input and test_drift run the ossicle-generate program itself (OSSICLE_GENERATE)
+# test_bad_input (and test_drift) run the ossicle-generate program itself (OSSICLE_GENERATE)
 add_dependencies(test_bad_input ossicle-generate)
-add_dependencies(test_drift ossicle-generate)
 
 # The thesis's published tables (models/thesis/): symmetric, consistent across models
 # once the listed corrections are applied, and, where the thesis text is at hand,
@@ -84,6 +89,8 @@ ossicle_runtime_test(test_modes_frequency)
 ossicle_runtime_test(test_transient)
 ossicle_runtime_test(test_runtime_inputs)
 ossicle_runtime_test(test_ossicle_program)
+# every error path of the `ossicle` command line and its input files, one test each
+ossicle_runtime_test(test_program_errors)
 # State sets and joint transitions (issue 5): the triple pendulum with its third joint
 # locked against an independently derived double pendulum with a composite second link.
 add_generated_model(double_pendulum_composite MODEL ${PROJECT_SOURCE_DIR}/tests/models/double_pendulum_composite.toml
