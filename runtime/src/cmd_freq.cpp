@@ -98,6 +98,10 @@ void register_freq_command(CLI::App& app) {
   cmd->callback([] {
     if (step_given->count() && !(step > 0))
       throw std::invalid_argument("--step must be a positive frequency step, got " + std::to_string(step));
+    // checked whatever the model: only models with a cochlear damper use it, and a value
+    // that is ignored for one model must not be accepted silently for another
+    if (!(footplate_area > 0) || !std::isfinite(footplate_area))
+      throw std::invalid_argument("--footplate-area must be a positive area in mm^2, got " + std::to_string(footplate_area));
     auto m = open(ma, oa.quiet);
     const Dynamics& model = *m.model;
     const auto f = frequency_grid(from, to, points, !linear_grid, step);

@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "cli.hpp"
 #include "version.hpp"
@@ -23,6 +24,20 @@ int main(int argc, char** argv) {
   cli::register_joint_command(app);
   cli::register_map_command(app);
   cli::register_calibrate_command(app);
+  // CLI11 answers an unknown subcommand with "A subcommand is required", which does not
+  // name what was typed: say what it is and what there is
+  if (argc > 1 && argv[1][0] != '-') {
+    std::string names;
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+      known = known || sub->get_name() == argv[1];
+    }
+    if (!known) {
+      std::fprintf(stderr, "ossicle: error: unknown subcommand '%s'; expected one of %s\n", argv[1], names.c_str());
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

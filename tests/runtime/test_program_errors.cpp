@@ -48,7 +48,7 @@ void write_inputs(const fs::path& dir) {
 
 const ErrorCase kCases[] = {
     // the command line itself
-    {"UnknownSubcommand", "frobnicate", "frobnicate"},
+    {"UnknownSubcommand", "frobnicate", "unknown subcommand 'frobnicate'; expected one of models, "},
     {"UnknownOption", "modes published:model_2 --frobnicate --out {out}", "--frobnicate"},
     {"NoModel", "modes --out {out}", "model is required"},
     {"ModelsTakesNoArguments", "models extra", "extra"},
@@ -59,9 +59,9 @@ const ErrorCase kCases[] = {
     {"EquationsToleranceNotANumber", "equations model_2 --compare published:model_2 --tolerance abc",
      "--tolerance"},
     {"UserModelFileWithAnError", "modes {dir}/model_bad.toml --cache {dir}/cache --out {out}",
-     "model_bad.toml:7:"},
+     "model_bad.toml:5: coordinate 'x': cannot read unit 'furlong'"},
     {"UserModelFileIsADirectory", "modes {dir}/adir --cache {dir}/cache --out {out}",
-     "adir: cannot read the model file: Is a directory"},
+     "adir' (neither a built-in model nor a file)"},
     {"ParameterFileMissing", "modes published:model_2 --params {dir}/none.toml --out {out}",
      "none.toml: cannot read the parameter file: No such file or directory"},
     {"ParameterFileIsADirectory", "modes published:model_2 --params {dir}/adir --out {out}",
@@ -87,7 +87,7 @@ const ErrorCase kCases[] = {
     {"FreqPressureOutOfRange", "freq published:model_2 --pressure 7000dB --out {out}", "pressure '7000dB': out of range"},
     {"FreqPressureWithoutUnit", "freq published:model_2 --pressure 80 --out {out}", "pressure '80': unit must be dB"},
     {"FreqUnknownDrive", "freq published:model_2 --drive nope --out {out}", "no input 'nope'"},
-    {"FreqFootplateArea", "freq published:model_2 --footplate-area 0 --out {out}", "the footplate area must be positive"},
+    {"FreqFootplateArea", "freq published:model_2 --footplate-area 0 --out {out}", "--footplate-area must be a positive area in mm^2, got 0"},
     // sim and its inputs
     {"SimDurationMissing", "sim published:model_2 --tone 1kHz@80dB --out {out}", "--for is required"},
     {"SimTimeWithoutUnit", "sim published:model_2 --tone 1kHz@80dB --for 5 --out {out}", "time '5': give a unit"},
@@ -105,7 +105,8 @@ const ErrorCase kCases[] = {
     {"SimWaveformIsADirectory", "sim published:model_2 --waveform {dir}/adir --for 1ms --out {out}",
      "adir: cannot read the waveform file: Is a directory"},
     {"SimWaveformMalformed", "sim published:model_2 --waveform {dir}/bad.csv --for 1ms --out {out}", "bad.csv:2: not a number"},
-    {"SimTwoInputs", "sim published:model_2 --tone 1kHz@80dB --click 1Pa --for 1ms --out {out}", "input"},
+    {"SimTwoInputs", "sim published:model_2 --tone 1kHz@80dB --click 1Pa --for 1ms --out {out}",
+     "at most 1 options be given from [--tone,--burst,--click,--waveform]"},
     {"SimUnknownMethod", "sim published:model_2 --method euler --for 1ms --out {out}", "unknown method 'euler'"},
     {"SimWrongInitialCount", "sim published:model_2 --q0 1,2 --for 1ms --out {out}", "--q0: expected"},
     {"SimInitialNotANumber", "sim published:model_2 --u0 1,x,3 --for 1ms --out {out}", "--u0: 'x' is not a number"},
@@ -190,6 +191,6 @@ TEST_P(ProgramError, IsNamedAndLeavesNoOutput) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Ossicle, ProgramError, testing::ValuesIn(kCases),
-                         [](const testing::TestParamInfo<ErrorCase>& info) { return std::string(info.param.name); });
+                         [](const testing::TestParamInfo<ErrorCase>& row) { return std::string(row.param.name); });
 
 }  // namespace
