@@ -7,8 +7,8 @@
 
 namespace ossicle::models::middle_ear_model_2 {
 namespace {
-inline double sign_of(double x) noexcept { return (x > 0) - (x < 0); }
-inline double step_of(double x) noexcept { return x > 0 ? 1.0 : (x < 0 ? 0.0 : 0.5); }
+[[maybe_unused]] inline double sign_of(double x) noexcept { return (x > 0) - (x < 0); }
+[[maybe_unused]] inline double step_of(double x) noexcept { return x > 0 ? 1.0 : (x < 0 ? 0.0 : 0.5); }
 }  // namespace
 
 // Kernels called once per analysis (linearization, Christoffel symbols) are large

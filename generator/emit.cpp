@@ -601,9 +601,11 @@ EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptio
   // --- source ---
   std::ostringstream src;
   src << banner << "#include \"" << name << ".hpp\"\n\n#include <cmath>\n\n";
+  // maybe_unused: not every model calls them, and clang warns of unused functions in an
+  // anonymous namespace even when they are inline
   src << "namespace ossicle::models::" << name << " {\nnamespace {\n"
-      << "inline double sign_of(double x) noexcept { return (x > 0) - (x < 0); }\n"
-      << "inline double step_of(double x) noexcept { return x > 0 ? 1.0 : (x < 0 ? 0.0 : 0.5); }\n"
+      << "[[maybe_unused]] inline double sign_of(double x) noexcept { return (x > 0) - (x < 0); }\n"
+      << "[[maybe_unused]] inline double step_of(double x) noexcept { return x > 0 ? 1.0 : (x < 0 ? 0.0 : 0.5); }\n"
       << "}  // namespace\n\n"
       << "// Kernels called once per analysis (linearization, Christoffel symbols) are large\n"
       << "// and cold: optimizing them costs minutes of compile time and saves microseconds.\n"
