@@ -114,6 +114,7 @@ const BadCase kCases[] = {
     {"unknown_function", {"mass of body 'rod'", "factorial"}},
     {"expression_too_long", {"mass of body 'rod'", "4199 characters; expected at most 4000"}},
     {"expansion_too_large", {"position of point 'G'", "more than 100000 terms"}},
+    {"division_by_zero", {"mass of body 'rod'", "'m/0'", "division by zero"}},
 };
 
 // Names the case in test names and failure messages (not the default: its bytes).
