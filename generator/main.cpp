@@ -2,10 +2,12 @@
 // method and by Lagrange's, checks that they agree, and writes the C++ kernels and the
 // printed linear equations. Nothing is written unless every step succeeds.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <stdexcept>
 #include <string>
 
 #include "chain.hpp"
@@ -13,6 +15,7 @@
 #include "emit.hpp"
 #include "errors.hpp"
 #include "model_file.hpp"
+#include "option_values.hpp"
 #include "version.hpp"
 #include "write_files.hpp"
 
@@ -60,9 +63,10 @@ int main(int argc, char** argv) {
     try {
       if (a == "--out") out_dir = value();
       else if (a == "--source-name") source_name = value();
-      else if (a == "--states") states = std::stoi(value());
-      else if (a == "--tolerance") tolerance = std::stod(value());
-      else if (a == "--chain") chain = std::stoi(value());
+      else if (a == "--states") states = integer_option(value(), 1, 100000);
+      else if (a == "--tolerance") tolerance = number_option(value(), 0);
+      // the benchmark goes to 10 links; a thousand would derive for hours
+      else if (a == "--chain") chain = integer_option(value(), 1, 100);
       else if (a == "--symbolic") symbolic = true;  // the default; kept for scripts
       else if (a == "--no-symbolic") symbolic = false;
       else if (a == "--lock" || a == "--set") {
@@ -90,8 +94,8 @@ int main(int argc, char** argv) {
         std::cerr << "ossicle-generate: more than one model file given\n";
         return 2;
       }
-    } catch (const std::exception&) {
-      std::cerr << "ossicle-generate: " << a << ": not a number\n";
+    } catch (const std::exception& e) {
+      std::cerr << "ossicle-generate: " << a << ": " << e.what() << "\n";
       return 2;
     }
   }
