@@ -3,6 +3,7 @@
 #pragma once
 
 #include <stdlib.h>
+#include <sys/wait.h>
 
 #include <filesystem>
 #include <fstream>
@@ -52,6 +53,23 @@ inline std::string ShellQuoted(const std::string& s) {
   std::string out = "'";
   for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return out + "'";
+}
+
+// What a program the tests run gave back: its exit status (-1 when it did not exit) and
+// its standard output and error.
+struct Outcome {
+  int status = -1;
+  std::string out, err;
+};
+
+// Runs `program` with `args` (already shell words), its output captured in files of
+// `scratch`; `prefix` goes before the program (an MPI launcher).
+inline Outcome RunProgram(const std::string& program, const std::string& args,
+                          const fs::path& scratch, const std::string& prefix = "") {
+  const std::string out = (scratch / "stdout.txt").string(), err = (scratch / "stderr.txt").string();
+  const std::string cmd = prefix + program + " " + args + " > " + ShellQuoted(out) + " 2> " + ShellQuoted(err);
+  const int rc = std::system(cmd.c_str());
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ReadFile(out), ReadFile(err)};
 }
 
 // A path relative to the source tree's root.

@@ -15,17 +15,9 @@
 
 namespace ossicle::test_support {
 
-struct Outcome {
-  int status;
-  std::string out, err;
-};
-
 // `prefix` goes before the program (an MPI launcher)
 inline Outcome run_program(const std::string& args, const fs::path& dir, const std::string& prefix = "") {
-  const std::string out = (dir / "stdout.txt").string(), err = (dir / "stderr.txt").string();
-  const std::string cmd = prefix + std::string(OSSICLE_PROGRAM) + " " + args + " > " + ShellQuoted(out) + " 2> " + ShellQuoted(err);
-  const int rc = std::system(cmd.c_str());
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ReadFile(out), ReadFile(err)};
+  return RunProgram(OSSICLE_PROGRAM, args, dir, prefix);
 }
 
 struct Csv {

@@ -32,7 +32,9 @@ namespace {
 namespace fs = std::filesystem;
 using namespace ossicle::runtime;
 using screw::Vec3;
+using ossicle::test_support::Outcome;
 using ossicle::test_support::ReadFile;
+using ossicle::test_support::RunProgram;
 using ossicle::test_support::ShellQuoted;
 using ossicle::test_support::TempDir;
 
@@ -448,16 +450,8 @@ TEST(ScrewAxode, TransientStartedOnTheSteadyStateKeepsItsRulings) {
 
 // ---- the program --------------------------------------------------------------------------
 
-struct Outcome {
-  int status;
-  std::string out, err;
-};
-
 Outcome run(const std::string& args, const TempDir& dir) {
-  const std::string out = (dir.path() / "stdout.txt").string(), err = (dir.path() / "stderr.txt").string();
-  const std::string cmd = std::string(OSSICLE_PROGRAM) + " " + args + " > " + ShellQuoted(out) + " 2> " + ShellQuoted(err);
-  const int rc = std::system(cmd.c_str());
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ReadFile(out), ReadFile(err)};
+  return RunProgram(OSSICLE_PROGRAM, args, dir.path());
 }
 
 TEST(ScrewProgram, Model2EndToEnd) {
