@@ -137,23 +137,11 @@ void run_points_mpi(const MpiSession& mpi, const SweepEvaluator& evaluator, cons
   }
   // rank 0: the queue is shared by its own threads and the other ranks
   std::atomic<size_t> next{0};
-  std::atomic<bool> stop{false};
-  std::mutex sink_lock;
-  std::exception_ptr failure;
-  auto record = [&](PointResult&& r) {
-    const std::lock_guard<std::mutex> hold(sink_lock);
-    if (stop) return;
-    try {
-      sink(std::move(r));
-    } catch (...) {
-      failure = std::current_exception();
-      stop = true;
-    }
-  };
+  SerializedSink record(sink);
   std::vector<std::thread> pool;
   for (int w = 0; w < std::max(1, threads); ++w)
     pool.emplace_back([&, w] {
-      for (size_t k = next++; k < todo.size() && !stop; k = next++) {
+      for (size_t k = next++; k < todo.size() && !record.stopped(); k = next++) {
         PointResult r = evaluator.evaluate(todo[k]);
         r.thread = w;
         record(std::move(r));
@@ -175,13 +163,13 @@ void run_points_mpi(const MpiSession& mpi, const SweepEvaluator& evaluator, cons
     buffer.resize(static_cast<size_t>(bytes));
     MPI_Recv(buffer.data(), bytes, MPI_BYTE, status.MPI_SOURCE, tag_result, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
     if (!buffer.empty()) record(deserialize(buffer, status.MPI_SOURCE));
-    const size_t k = stop ? todo.size() : next++;
+    const size_t k = record.stopped() ? todo.size() : next++;
     std::int64_t index = k < todo.size() ? static_cast<std::int64_t>(todo[k]) : -1;
     MPI_Send(&index, 1, MPI_INT64_T, status.MPI_SOURCE, tag_work, MPI_COMM_WORLD);
     if (index < 0) --active;
   }
   for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
+  record.rethrow();
 }
 
 #endif

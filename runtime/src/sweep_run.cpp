@@ -11,22 +11,13 @@ namespace ossicle::runtime {
 void run_points_threaded(const SweepEvaluator& evaluator, const std::vector<size_t>& todo, int threads,
                          const PointSink& sink, int rank) {
   std::atomic<size_t> next{0};
-  std::atomic<bool> stop{false};
-  std::mutex sink_lock;
-  std::exception_ptr failure;
+  SerializedSink record(sink);
   auto work = [&](int thread) {
-    for (size_t k = next++; k < todo.size() && !stop; k = next++) {
+    for (size_t k = next++; k < todo.size() && !record.stopped(); k = next++) {
       PointResult r = evaluator.evaluate(todo[k]);
       r.rank = rank;
       r.thread = thread;
-      const std::lock_guard<std::mutex> hold(sink_lock);
-      if (stop) return;
-      try {
-        sink(std::move(r));
-      } catch (...) {
-        failure = std::current_exception();
-        stop = true;
-      }
+      record(std::move(r));
     }
   };
   const int workers = std::max(1, threads);
@@ -37,7 +28,7 @@ void run_points_threaded(const SweepEvaluator& evaluator, const std::vector<size
     for (int w = 0; w < workers; ++w) pool.emplace_back(work, w);
     for (auto& t : pool) t.join();
   }
-  if (failure) std::rethrow_exception(failure);
+  record.rethrow();
 }
 
 bool launched_by_mpi() {

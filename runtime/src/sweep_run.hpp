@@ -5,8 +5,11 @@
 // gathering the results (sweep_mpi.cpp).
 #pragma once
 
+#include <atomic>
 #include <cstddef>
+#include <exception>
 #include <functional>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -16,6 +19,34 @@ namespace ossicle::runtime {
 
 // Called once per finished point, never concurrently (the runners serialize it).
 using PointSink = std::function<void(PointResult&&)>;
+
+// A sink as the runners call it from several threads: behind a lock, and stopped by the
+// first exception it throws (no result is given to it after that; rethrow() raises it
+// once the workers are joined).
+class SerializedSink {
+ public:
+  explicit SerializedSink(const PointSink& sink) : sink_(sink) {}
+  void operator()(PointResult&& r) {
+    const std::lock_guard<std::mutex> hold(lock_);
+    if (stop_) return;
+    try {
+      sink_(std::move(r));
+    } catch (...) {
+      failure_ = std::current_exception();
+      stop_ = true;
+    }
+  }
+  bool stopped() const { return stop_; }
+  void rethrow() const {
+    if (failure_) std::rethrow_exception(failure_);
+  }
+
+ private:
+  const PointSink& sink_;
+  std::mutex lock_;
+  std::atomic<bool> stop_{false};
+  std::exception_ptr failure_;
+};
 
 // The points `todo` on `threads` workers (≥ 1), each result given to `sink`. A sink that
 // throws stops the run: no new points are started and the first exception is rethrown.
