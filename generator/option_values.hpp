@@ -10,6 +10,17 @@
 
 namespace ossicle {
 
+// The whole of `text` read as a finite number into v; false otherwise ("5x", "nan", "").
+inline bool whole_finite_number(const std::string& text, double& v) {
+  std::size_t used = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    return false;
+  }
+  return used != 0 && used == text.size() && std::isfinite(v);
+}
+
 inline int integer_option(const std::string& text, int lo, int hi) {
   std::size_t used = 0;
   long v = 0;
@@ -26,15 +37,10 @@ inline int integer_option(const std::string& text, int lo, int hi) {
 
 // A finite number above `lo` (or, with `or_equal`, at least `lo`).
 inline double number_option(const std::string& text, double lo, bool or_equal = false) {
-  std::size_t used = 0;
   double v = 0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
+  const bool number = whole_finite_number(text, v);
   const bool in_range = or_equal ? v >= lo : v > lo;
-  if (used == 0 || used != text.size() || !std::isfinite(v) || !in_range) {
+  if (!number || !in_range) {
     const std::string bound = lo == 0 ? (or_equal ? "a non-negative number" : "a positive number")
                                       : std::string("a number ") + (or_equal ? "of at least " : "above ") +
                                             std::to_string(lo);

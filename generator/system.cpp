@@ -1,5 +1,7 @@
 #include "system.hpp"
 
+#include "option_values.hpp"
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cctype>
@@ -97,14 +99,8 @@ std::vector<std::pair<std::string, std::string>> split_items(const std::string& 
 }
 
 double number_of(const std::string& item, const std::string& text) {
-  std::size_t used = 0;
   double v = 0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || !std::isfinite(v))
+  if (!whole_finite_number(text, v))
     throw std::invalid_argument("'" + item + "': '" + text + "' is not a finite number");
   return v;
 }
