@@ -81,12 +81,12 @@ class Coordinator {
     }
     before_ = finished_.size();
     for (size_t i = 0; i < e_.size(); ++i)
-      if (!finished_.count(i)) todo_.push_back(i);
+      if (!finished_.count(i)) pending_.push_back(i);
     fs::create_directories(a.out_dir);
     writer_ = std::make_unique<StreamWriter>(stream_path_, header, fresh, valid);
   }
 
-  const std::vector<size_t>& todo() const { return todo_; }
+  const std::vector<size_t>& pending() const { return pending_; }
   size_t resumed() const { return before_; }
 
   PointSink sink(Progress& progress) {
@@ -154,7 +154,7 @@ class Coordinator {
   const SweepEvaluator& e_;
   std::string stream_path_;
   std::map<size_t, PointResult> finished_;
-  std::vector<size_t> todo_;
+  std::vector<size_t> pending_;
   size_t before_ = 0;
   std::unique_ptr<StreamWriter> writer_;
 };
@@ -167,7 +167,7 @@ void run_single(const SweepArguments& a) {
   const int threads = a.threads > 0 ? a.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const auto start = std::chrono::steady_clock::now();
   Progress progress("ossicle: sweep " + s.plan.name, !a.quiet);
-  run_points_threaded(*s.evaluator, c.todo(), threads, c.sink(progress));
+  run_points_threaded(*s.evaluator, c.pending(), threads, c.sink(progress));
   progress.finish();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   exit_status = exit_status_for(c.finish(wall, threads, 1));
@@ -196,7 +196,7 @@ void run_mpi(const SweepArguments& a) {
   const int threads = a.threads > 0 ? a.threads : 1;
   const auto start = std::chrono::steady_clock::now();
   Progress progress("ossicle: sweep " + s.plan.name, !a.quiet && mpi.rank() == 0);
-  run_points_mpi(mpi, *s.evaluator, c ? c->todo() : std::vector<size_t>{}, threads,
+  run_points_mpi(mpi, *s.evaluator, c ? c->pending() : std::vector<size_t>{}, threads,
                  c ? c->sink(progress) : PointSink{});
   progress.finish();
   if (c) {

@@ -129,7 +129,7 @@ bool MpiSession::root(bool flag) const {
   return value != 0;
 }
 
-void run_points_mpi(const MpiSession& mpi, const SweepEvaluator& evaluator, const std::vector<size_t>& todo,
+void run_points_mpi(const MpiSession& mpi, const SweepEvaluator& evaluator, const std::vector<size_t>& pending,
                     int threads, const PointSink& sink) {
   if (mpi.rank() != 0) {
     worker_loop(evaluator, mpi.rank());
@@ -141,8 +141,8 @@ void run_points_mpi(const MpiSession& mpi, const SweepEvaluator& evaluator, cons
   std::vector<std::thread> pool;
   for (int w = 0; w < std::max(1, threads); ++w)
     pool.emplace_back([&, w] {
-      for (size_t k = next++; k < todo.size() && !record.stopped(); k = next++) {
-        PointResult r = evaluator.evaluate(todo[k]);
+      for (size_t k = next++; k < pending.size() && !record.stopped(); k = next++) {
+        PointResult r = evaluator.evaluate(pending[k]);
         r.thread = w;
         record(std::move(r));
       }
@@ -163,8 +163,8 @@ void run_points_mpi(const MpiSession& mpi, const SweepEvaluator& evaluator, cons
     buffer.resize(static_cast<size_t>(bytes));
     MPI_Recv(buffer.data(), bytes, MPI_BYTE, status.MPI_SOURCE, tag_result, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
     if (!buffer.empty()) record(deserialize(buffer, status.MPI_SOURCE));
-    const size_t k = record.stopped() ? todo.size() : next++;
-    std::int64_t index = k < todo.size() ? static_cast<std::int64_t>(todo[k]) : -1;
+    const size_t k = record.stopped() ? pending.size() : next++;
+    std::int64_t index = k < pending.size() ? static_cast<std::int64_t>(pending[k]) : -1;
     MPI_Send(&index, 1, MPI_INT64_T, status.MPI_SOURCE, tag_work, MPI_COMM_WORLD);
     if (index < 0) --active;
   }

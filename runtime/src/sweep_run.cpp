@@ -8,13 +8,13 @@
 
 namespace ossicle::runtime {
 
-void run_points_threaded(const SweepEvaluator& evaluator, const std::vector<size_t>& todo, int threads,
+void run_points_threaded(const SweepEvaluator& evaluator, const std::vector<size_t>& pending, int threads,
                          const PointSink& sink, int rank) {
   std::atomic<size_t> next{0};
   SerializedSink record(sink);
   auto work = [&](int thread) {
-    for (size_t k = next++; k < todo.size() && !record.stopped(); k = next++) {
-      PointResult r = evaluator.evaluate(todo[k]);
+    for (size_t k = next++; k < pending.size() && !record.stopped(); k = next++) {
+      PointResult r = evaluator.evaluate(pending[k]);
       r.rank = rank;
       r.thread = thread;
       record(std::move(r));
