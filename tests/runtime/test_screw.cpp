@@ -301,7 +301,7 @@ TEST(ScrewKernels, RollingConeAxodeIsTheContactLine) {
 void expect_power_balances(const Dynamics& m, const std::vector<double>& p, const std::string& file,
                            double spread, double speed, int states) {
   ModelScrews s(m, p, file);
-  if (!s.has_accelerations()) GTEST_SKIP() << m.info().name << " lacks the ABI-4 acceleration kernels";
+  ASSERT_TRUE(s.has_accelerations()) << m.info().name << " lacks the ABI-4 acceleration kernels";
   ASSERT_TRUE(s.particles_known()) << s.particles_note();
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> U(-1, 1);
