@@ -97,9 +97,9 @@ std::string file_label(const std::string& label) {
   return s;
 }
 
-std::string number(double x) {
+std::string number(double x, int digits = 10) {
   char b[32];
-  std::snprintf(b, sizeof b, "%.10g", x);
+  std::snprintf(b, sizeof b, "%.*g", digits, x);
   return b;
 }
 
@@ -267,7 +267,8 @@ std::string intersections_script(const GroupAxode& a, const std::string& title,
   }
   for (size_t k = 0; k < np; ++k) {
     const auto& pr = a.planes[k];
-    s += "set title " + gnuplot_quoted("plane " + specs[k].text + (pr.ellipse.ok ? ": a = " + number(pr.ellipse.a) + ", b = " + number(pr.ellipse.b) + " " + L : "")) + "\n";
+    s += "set title " + gnuplot_quoted("plane " + specs[k].text + (pr.ellipse.ok ? ": a = " + number(pr.ellipse.a, 3) + ", b = " + number(pr.ellipse.b, 3) + " " + L +
+                                      ", rms " + number(pr.ellipse.rms, 2) + " " + L : "")) + "\n";
     s += "set xlabel 'e1 [" + L + "]'\nset ylabel 'e2 [" + L + "]'\n";
     s += "plot DATA using ($1==" + std::to_string(k) + " ? $7 : NaN):8 with points pt 7 ps 0.6 title 'intersections', $ellipse" +
          std::to_string(k) + " using 1:2 with lines lw 2 title 'fitted ellipse'\n";
