@@ -458,11 +458,19 @@ TEST(SweepProgram, AFailedPointIsRecordedAndTheRestComplete) {
   EXPECT_NE(meta["sweep"]["failed"][0]["error"].get<std::string>().find("not physical"), std::string::npos);
 }
 
-TEST(SweepProgram, Hdf5HoldsTheSameNumbers) {
-  if (!built_with_hdf5()) GTEST_SKIP() << "built without HDF5";
-#ifdef OSSICLE_WITH_HDF5
+// With HDF5 built in, the file holds the CSV's numbers; without it, --hdf5 is refused by
+// name before any work and nothing is written (never a silent CSV-only run).
+TEST(SweepProgram, Hdf5HoldsTheSameNumbersOrIsRefused) {
   TempDir dir;
   const fs::path file = write_file(dir.path() / "f2.toml", model2_frequency);
+#ifndef OSSICLE_WITH_HDF5
+  EXPECT_FALSE(built_with_hdf5());
+  const Outcome r = run_program("sweep " + ShellQuoted(file.string()) + " -q --hdf5 --out " + ShellQuoted((dir.path() / "s").string()), dir.path());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("built without HDF5"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir.path() / "s" / "f2.csv"));
+#else
+  EXPECT_TRUE(built_with_hdf5());
   ASSERT_EQ(run_program("sweep " + ShellQuoted(file.string()) + " -q --hdf5 --out " + ShellQuoted((dir.path() / "s").string()), dir.path()).status, 0);
   const Csv c = read_csv(dir.path() / "s" / "f2.csv");
   const hid_t f = H5Fopen((dir.path() / "s" / "f2.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
