@@ -91,6 +91,8 @@ ossicle_runtime_test(test_runtime_inputs)
 ossicle_runtime_test(test_ossicle_program)
 # every error path of the `ossicle` command line and its input files, one test each
 ossicle_runtime_test(test_program_errors)
+# the compiled-model cache: ownership, modes, links, digests, interrupted and concurrent runs
+ossicle_runtime_test(test_model_cache)
 # State sets and joint transitions (issue 5): the triple pendulum with its third joint
 # locked against an independently derived double pendulum with a composite second link.
 add_generated_model(double_pendulum_composite MODEL ${PROJECT_SOURCE_DIR}/tests/models/double_pendulum_composite.toml

@@ -1,13 +1,15 @@
 // A user's own model file, run without touching CMake: generated with the generator
 // library, compiled by the system compiler into a shared library, loaded with dlopen,
 // and cached by content hash, so that a second run with the same file (and the same
-// generator and compiler) loads the cached library without recompiling.
+// generator and compiler) loads the cached library without recompiling (model_cache.hpp
+// says what is checked before a cached library is loaded).
 #pragma once
 
 #include <memory>
 #include <string>
 
 #include "dynamics.hpp"
+#include "model_cache.hpp"  // default_cache_directory: used when OpenOptions::cache_dir is empty
 #include "registry.hpp"
 
 namespace ossicle::runtime {
@@ -16,9 +18,6 @@ namespace ossicle::runtime {
 // std::runtime_error with the compiler's message and the generated file's path when
 // compilation fails.
 std::unique_ptr<Dynamics> load_user_model(const std::string& path, const OpenOptions& options);
-
-// The cache directory used when OpenOptions::cache_dir is empty.
-std::string default_cache_directory();
 
 // The text of runtime/include/ossicle/model_abi.h, embedded at build time so that a
 // model can be compiled wherever the program is installed.
