@@ -84,6 +84,26 @@ void check_trusted(const fs::path& path, const struct stat& st, bool directory, 
                              (top ? " or give --cache another directory" : ""));
 }
 
+// The directory holding the cache directory decides who can rename the cache away and
+// put another in its place: it must belong to the user or root, and if others may write
+// to it, it must be sticky (as /tmp is), so that they cannot rename what is not theirs.
+void check_parent(const fs::path& top) {
+  const fs::path parent = fs::absolute(top).parent_path();
+  struct stat st;
+  if (::stat(parent.c_str(), &st) != 0)
+    throw std::runtime_error(parent.string() + ": cannot examine the directory holding the model cache: " + why());
+  if (st.st_uid != ::geteuid() && st.st_uid != 0)
+    throw std::runtime_error(top.string() + ": the model cache directory is in " + parent.string() +
+                             ", which is owned by user " + user(st.st_uid) +
+                             ", who could put another cache in its place. Use --cache with a "
+                             "directory of your own");
+  if ((st.st_mode & (S_IWGRP | S_IWOTH)) && !(st.st_mode & S_ISVTX))
+    throw std::runtime_error(top.string() + ": the model cache directory is in " + parent.string() +
+                             ", which others may write to (mode " + octal(st.st_mode) +
+                             ", not sticky), so they could put another cache in its place. Use "
+                             "--cache with a directory of your own, or chmod +t " + parent.string());
+}
+
 // lstat; false when nothing is there.
 bool examine(const fs::path& path, struct stat& st) {
   if (::lstat(path.c_str(), &st) == 0) return true;
@@ -232,26 +252,49 @@ ModelCache::ModelCache(const std::string& root, const std::string& key, bool qui
   if (!examine(top, st))
     throw std::runtime_error(top.string() + ": the model cache directory vanished while in use");
   check_trusted(top, st, true, "cache directory");
+  check_parent(top);
   dir_ = top / key;
-  if (::mkdir(dir_.c_str(), 0700) != 0 && errno != EEXIST)
-    throw std::runtime_error(dir_.string() + ": cannot create the model cache entry: " + why());
-  if (!examine(dir_, st))
-    throw std::runtime_error(dir_.string() + ": the model cache entry vanished while in use");
-  check_trusted(dir_, st, true, "cache entry");
-  lock_fd_ = open_entry(dir_ / "lock", O_RDWR | O_CREAT);
-  try {
-    if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-      if (errno != EWOULDBLOCK) throw std::runtime_error((dir_ / "lock").string() + ": " + why());
-      if (!quiet_)
-        std::fprintf(stderr, "ossicle: waiting for another run using %s\n", dir_.c_str());
-      while (::flock(lock_fd_, LOCK_EX) != 0)
-        if (errno != EINTR) throw std::runtime_error((dir_ / "lock").string() + ": " + why());
+  // A run that created the key directory and then found the model file in error removes
+  // it again (discard_if_unused); a run that was waiting for its lock then holds the
+  // lock of a removed file, which is why the lock is taken again until the file locked
+  // is the one in the directory.
+  for (;;) {
+    created_ = ::mkdir(dir_.c_str(), 0700) == 0;
+    if (!created_ && errno != EEXIST)
+      throw std::runtime_error(dir_.string() + ": cannot create the model cache entry: " + why());
+    if (!examine(dir_, st)) continue;
+    check_trusted(dir_, st, true, "cache entry");
+    lock_fd_ = open_entry(dir_ / "lock", O_RDWR | O_CREAT);
+    if (lock_fd_ < 0) continue;
+    try {
+      if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+        if (errno != EWOULDBLOCK) throw std::runtime_error((dir_ / "lock").string() + ": " + why());
+        if (!quiet_)
+          std::fprintf(stderr, "ossicle: waiting for another run using %s\n", dir_.c_str());
+        while (::flock(lock_fd_, LOCK_EX) != 0)
+          if (errno != EINTR) throw std::runtime_error((dir_ / "lock").string() + ": " + why());
+      }
+      struct stat held, now;
+      if (::fstat(lock_fd_, &held) == 0 && examine(dir_ / "lock", now) &&
+          held.st_ino == now.st_ino && held.st_dev == now.st_dev) {
+        remove_stale_temporaries_and_check(dir_);
+        return;
+      }
+    } catch (...) {
+      ::close(lock_fd_);
+      throw;
     }
-    remove_stale_temporaries_and_check(dir_);
-  } catch (...) {
     ::close(lock_fd_);
-    throw;
+    lock_fd_ = -1;
   }
+}
+
+void ModelCache::discard_if_unused() const {
+  if (!created_) return;
+  for (const auto& e : fs::directory_iterator(dir_))
+    if (e.path().filename() != "lock") return;
+  std::error_code ec;
+  fs::remove_all(dir_, ec);
 }
 
 ModelCache::~ModelCache() {

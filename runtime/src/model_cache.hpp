@@ -64,6 +64,10 @@ class ModelCache {
   std::string compile(const std::string& compiler, const std::vector<std::string>& arguments,
                       const std::string& generated_file) const;
 
+  // Removes the key directory again when this run created it and wrote nothing into it
+  // (the model file turned out to be in error).
+  void discard_if_unused() const;
+
   // Stores the library and then its manifest (so a library without a matching manifest
   // is never taken for a complete entry).
   void store(const CachedModel& model) const;
@@ -73,6 +77,7 @@ class ModelCache {
 
   std::filesystem::path dir_;
   bool quiet_ = false;
+  bool created_ = false;  // the key directory was made by this run
   int lock_fd_ = -1;
 };
 

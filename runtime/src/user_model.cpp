@@ -96,7 +96,14 @@ std::unique_ptr<Dynamics> load_user_model(const std::string& path, const OpenOpt
                          key, options.quiet);
   std::optional<CachedModel> model = cache.find();
   last_action = model ? "cached" : "compiled";
-  if (!model) model = build(path, text, cache, options);
+  if (!model) {
+    try {
+      model = build(path, text, cache, options);
+    } catch (...) {  // a model file in error leaves no entry behind
+      cache.discard_if_unused();
+      throw;
+    }
+  }
   const std::string library = (cache.dir() / "model.so").string();
   std::shared_ptr<void> keep = load_library_bytes(model->library, library);
   using Entry = const ossicle_model* (*)();

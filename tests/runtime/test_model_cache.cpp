@@ -122,6 +122,19 @@ TEST(ModelCache, AWorldWritableCacheDirectoryIsRefused) {
   EXPECT_TRUE(fs::is_empty(cache)) << "something was written into the refused cache";
 }
 
+TEST(ModelCache, ACacheDirectoryInADirectoryOthersMayWriteToIsRefused) {
+  TempDir dir;
+  const fs::path shared = dir.path() / "shared", cache = shared / "cache";
+  fs::create_directory(shared);
+  fs::permissions(shared, fs::perms::all);  // 0777, not sticky: anyone may rename the cache away
+  const Outcome r = run(dir, cache);
+  EXPECT_NE(r.status, 0);
+  EXPECT_TRUE(contains(r.err, "which others may write to (mode 0777, not sticky)")) << r.err;
+  fs::permissions(shared, fs::perms::all | fs::perms::sticky_bit);  // as /tmp is: accepted
+  const Outcome sticky = run(dir, cache);
+  EXPECT_EQ(sticky.status, 0) << sticky.err;
+}
+
 TEST(ModelCache, ACacheDirectoryOfAnotherUserIsRefused) {
   TempDir dir;
   const fs::path cache = dir.path() / "cache";
@@ -198,6 +211,17 @@ TEST(ModelCache, ADanglingCacheLinkIsExplained) {
   EXPECT_TRUE(contains(r.err, link.string() + ": the model cache directory is a symbolic link (to " +
                                   (dir.path() / "nowhere").string() + ", which does not exist)")) << r.err;
   EXPECT_FALSE(fs::exists(dir.path() / "nowhere"));
+}
+
+TEST(ModelCache, AModelFileWithAnErrorWritesNothingIntoTheCache) {
+  TempDir dir;
+  const fs::path file = dir.path() / "bad.toml", cache = dir.path() / "cache";
+  std::ofstream(file) << "[model]\nname = \"bad\"\nunits = \"mg-mm-ms\"\n\n[[coordinates]]\nname = \"x\"\nunit = \"furlong\"\n";
+  const Outcome r = RunProgram(OSSICLE_PROGRAM, "modes " + ShellQuoted(file.string()) + " --cache " +
+                                                    ShellQuoted(cache.string()) + " --out out", dir.path());
+  EXPECT_NE(r.status, 0);
+  EXPECT_TRUE(contains(r.err, "bad.toml:5: coordinate 'x': cannot read unit 'furlong'")) << r.err;
+  EXPECT_TRUE(!fs::exists(cache) || fs::is_empty(cache)) << "an entry was left in the cache";
 }
 
 bool alive(pid_t pid) {
