@@ -88,7 +88,7 @@ void check_trusted(const fs::path& path, const struct stat& st, bool directory, 
 // put another in its place: it must belong to the user or root, and if others may write
 // to it, it must be sticky (as /tmp is), so that they cannot rename what is not theirs.
 void check_parent(const fs::path& top) {
-  const fs::path parent = fs::absolute(top).parent_path();
+  const fs::path parent = fs::absolute(top).lexically_normal().parent_path();
   struct stat st;
   if (::stat(parent.c_str(), &st) != 0)
     throw std::runtime_error(parent.string() + ": cannot examine the directory holding the model cache: " + why());
@@ -246,7 +246,10 @@ std::string default_cache_directory() {
 
 ModelCache::ModelCache(const std::string& root, const std::string& key, bool quiet)
     : quiet_(quiet) {
-  const fs::path top(root);
+  // Without trailing slashes: lstat("link/") would follow the link.
+  std::string name = root;
+  while (name.size() > 1 && name.back() == '/') name.pop_back();
+  const fs::path top(name);
   make_private_directories(top);
   struct stat st;
   if (!examine(top, st))

@@ -211,6 +211,12 @@ TEST(ModelCache, ADanglingCacheLinkIsExplained) {
   EXPECT_TRUE(contains(r.err, link.string() + ": the model cache directory is a symbolic link (to " +
                                   (dir.path() / "nowhere").string() + ", which does not exist)")) << r.err;
   EXPECT_FALSE(fs::exists(dir.path() / "nowhere"));
+  // a link to a directory, written with a trailing slash, is a link all the same
+  fs::create_directory(dir.path() / "nowhere");
+  const Outcome slash = RunProgram(OSSICLE_PROGRAM, modes_args(link.string() + "/", dir.path() / "out"), dir.path());
+  EXPECT_NE(slash.status, 0);
+  EXPECT_TRUE(contains(slash.err, link.string() + ": the model cache directory is a symbolic link")) << slash.err;
+  EXPECT_TRUE(fs::is_empty(dir.path() / "nowhere"));
 }
 
 TEST(ModelCache, AModelFileWithAnErrorWritesNothingIntoTheCache) {
