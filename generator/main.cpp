@@ -150,7 +150,6 @@ int main(int argc, char** argv) {
     }
     if (print) std::cout << "\n" << emitted.equations;
     if (!out_dir.empty()) {
-      std::filesystem::create_directories(out_dir);
       const std::string base = out_dir + "/" + sys.name();
       const int changed = update_files({{base + ".hpp", emitted.header},
                                         {base + ".cpp", emitted.source},

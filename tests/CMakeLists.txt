@@ -99,6 +99,11 @@ ossicle_runtime_test(test_state_set)
 target_link_libraries(test_state_set PRIVATE ossicle_model_double_pendulum_composite)
 # Static calibration of the incudo-malleal joint (issue 5; thesis 4.1.2): `ossicle calibrate`.
 ossicle_runtime_test(test_calibration)
+# Results whole or not at all, text into gnuplot only as data, killed runs, paths that
+# are not UTF-8, --out checked first; ossicle-generate's --out too.
+ossicle_runtime_test(test_results_whole)
+target_compile_definitions(test_results_whole PRIVATE OSSICLE_GENERATE="$<TARGET_FILE:ossicle-generate>")
+add_dependencies(test_results_whole ossicle-generate)
 # Screw analysis (issue 6; thesis 3.1.3, paper 2): a screw joint of known pitch about an
 # oblique offset axis, the free rigid body moved as a rolling cone, the power of the
 # force screws on the triple pendulum and model 2, and `ossicle screw` end to end.

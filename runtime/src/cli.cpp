@@ -41,6 +41,8 @@ std::unique_ptr<Pressure> make_pressure(const InputArguments& a) {
 
 void add_output_arguments(CLI::App& app, OutputArguments& a) {
   app.add_option("--out", a.out_dir, "directory for the results (CSV, JSON, plots)")->capture_default_str();
+  // before the command runs, so that a run does not compute everything and then fail here
+  app.parse_complete_callback([&a] { check_output_directory(a.out_dir, "--out"); });
   app.add_flag("--no-plot", a.no_plot, "write no plots");
   app.add_flag("--quiet,-q", a.quiet, "print nothing but errors");
 }

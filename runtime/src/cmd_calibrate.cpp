@@ -189,7 +189,7 @@ void register_calibrate_command(CLI::App& app) {
     meta["method"] = "K0 z0 = F0 (joint locked), M_o = |K_9f z0_f - F0_9|; then k99 + kappa, "
                      "F9 - sign(z9) M_o, kappa by TOMS 748 (Boost.Math)";
     meta["columns"] = table.describe_columns();
-    results.add(".json", meta.dump(2) + "\n");
+    results.add(".json", json_text(meta) + "\n");
     if (!oa.no_plot)
       render_plot(results, "", curve.csv(),
                   "set title " + gnuplot_quoted("Static calibration of " + model.info().name +

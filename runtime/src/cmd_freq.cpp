@@ -163,7 +163,7 @@ void register_freq_command(CLI::App& app) {
       meta["compare"]["method"] = r2.method;
       meta["compare"]["columns"] = t2.describe_columns();
     }
-    results.add(".json", meta.dump(2) + "\n");
+    results.add(".json", json_text(meta) + "\n");
     if (!oa.no_plot) {
       const auto ks = plotted(r);
       for (int k : ks) {

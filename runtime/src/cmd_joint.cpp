@@ -236,7 +236,7 @@ void register_joint_command(CLI::App& app) {
         {"released", released}, {"imposed", imposed}, {"crossed", crossed}, {"energy_lost", lost}};
     meta["duration"] = {{"value", o.duration}, {"unit", time_unit(model)}};
     meta["columns"] = table.describe_columns();
-    results.add(".json", meta.dump(2) + "\n");
+    results.add(".json", json_text(meta) + "\n");
     if (!oa.no_plot)
       render_plot(results, "", table.csv(), plot_script(table, model, r, o.lockable, o.threshold),
                   1000, 900);

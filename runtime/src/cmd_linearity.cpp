@@ -64,7 +64,7 @@ void register_linearity_command(CLI::App& app) {
                      "linear, Christoffel and remaining nonlinear terms; ratios are the largest over the period";
     meta["levels"] = summary;
     meta["columns"] = table.describe_columns();
-    results.add(".json", meta.dump(2) + "\n");
+    results.add(".json", json_text(meta) + "\n");
     if (!oa.no_plot) {
       std::string script = "set logscale xy\nset grid\nset format x '%g'\nset format y '10^{%L}'\nset xlabel 'frequency [Hz]'\n"
                            "set ylabel 'ratio to the linear terms'\nset key outside right\nset title " +

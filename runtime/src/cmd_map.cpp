@@ -157,7 +157,7 @@ void register_map_command(CLI::App& app) {
     meta["bursts"] = {{"periods", periods}, {"min_duration_s", shortest}, {"ramp", "max(2 ms, 4 periods), raised cosine"},
                       {"levels", levels}, {"locked", locked}, {"threads", workers}, {"wall_seconds", wall}};
     meta["columns"] = table.describe_columns();
-    results.add(".json", meta.dump(2) + "\n");
+    results.add(".json", json_text(meta) + "\n");
     if (!oa.no_plot) {
       std::string script = "set logscale x\nset format x '%g'\nset xlabel 'frequency [Hz]'\nset ylabel 'level [dB SPL]'\n"
                            "set title " + gnuplot_quoted("Where the joint of " + model.info().name + " opens: coordinate released first") +

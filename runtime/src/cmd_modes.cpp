@@ -144,7 +144,7 @@ void register_modes_command(CLI::App& app) {
       meta["compare"] = metadata(*second, second_parameters.values, second_parameters.sources, "modes", command_line);
       meta["compare"]["columns"] = tb.describe_columns();
     }
-    results.add(".json", meta.dump(2) + "\n");
+    results.add(".json", json_text(meta) + "\n");
     if (!oa.no_plot) {
       const int count = std::min<int>(8, static_cast<int>(a.undamped.size()));
       render_plot(results, "", shape_plot_data(model, a, count), shape_plot_script(model, a, count), 1000,

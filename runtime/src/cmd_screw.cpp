@@ -209,7 +209,8 @@ std::string axode_script(const GroupAxode& a, const Geometry& geo, const std::st
                          double half, const std::vector<std::string>& shown_points,
                          const std::string& L) {
   std::string s = "set title " + gnuplot_quoted(title) + "\n";
-  s += "set xlabel 'n1 [" + L + "]'\nset ylabel 'n2 [" + L + "]'\nset zlabel 'n3 [" + L + "]'\n";
+  s += "set xlabel " + gnuplot_quoted("n1 [" + L + "]") + "\nset ylabel " + gnuplot_quoted("n2 [" + L + "]") +
+       "\nset zlabel " + gnuplot_quoted("n3 [" + L + "]") + "\n";
   s += "set view equal xyz\nset view 60,30\nset grid\nset key top left\nset palette defined (0 '#1f77b4', 0.5 '#d62728', 1 '#1f77b4')\n";
   s += "set cblabel 'phase [deg]'\nset cbrange [0:360]\n";
   // every datablock has a header line: the key reads the first line as column names
@@ -232,8 +233,7 @@ std::string axode_script(const GroupAxode& a, const Geometry& geo, const std::st
     const Vec3 p0 = c - 1.5 * half * d, p1 = c + 1.5 * half * d;
     s += "$axis << EOD\nx,y,z\n" + number(p0(0)) + "," + number(p0(1)) + "," + number(p0(2)) + "\n" +
          number(p1(0)) + "," + number(p1(1)) + "," + number(p1(2)) + "\nEOD\n";
-    extra = ", $axis using 1:2:3 with lines lw 3 lc rgb 'black' title 'ligamental axis " +
-            geo.axis_spec + "'";
+    extra = ", $axis using 1:2:3 with lines lw 3 lc rgb 'black' title " + gnuplot_quoted("ligamental axis " + geo.axis_spec);
   }
   (void)a;
   const std::string h = number(half);
@@ -269,7 +269,7 @@ std::string intersections_script(const GroupAxode& a, const std::string& title,
     const auto& pr = a.planes[k];
     s += "set title " + gnuplot_quoted("plane " + specs[k].text + (pr.ellipse.ok ? ": a = " + number(pr.ellipse.a, 3) + ", b = " + number(pr.ellipse.b, 3) + " " + L +
                                       ", rms " + number(pr.ellipse.rms, 2) + " " + L : "")) + "\n";
-    s += "set xlabel 'e1 [" + L + "]'\nset ylabel 'e2 [" + L + "]'\n";
+    s += "set xlabel " + gnuplot_quoted("e1 [" + L + "]") + "\nset ylabel " + gnuplot_quoted("e2 [" + L + "]") + "\n";
     s += "plot DATA using ($1==" + std::to_string(k) + " ? $7 : NaN):8 with points pt 7 ps 0.6 title 'intersections', $ellipse" +
          std::to_string(k) + " using 1:2 with lines lw 2 title 'fitted ellipse'\n";
   }
@@ -704,10 +704,10 @@ void run(const Options& o) {
           render_plot(results, label + ".power", rt.csv(),
                       "set multiplot layout 2,1 title " + gnuplot_quoted("Force and velocity screws of " + a.group.label + ", " + o.tone) +
                           "\nset grid\nset key outside right\nset lmargin 12\nset xrange [0:360]\nset xtics 45\n"
-                          "set ylabel 'power [" + un.power + "]'\nplot DATA using 2:" + cp + " with lines lw 2 title 'F.v + M.w of the group', DATA using 2:" + ca +
+                          "set ylabel " + gnuplot_quoted("power [" + un.power + "]") + "\nplot DATA using 2:" + cp + " with lines lw 2 title 'F.v + M.w of the group', DATA using 2:" + ca +
                           " with lines lw 2 title 'all bodies and particles (screws)', DATA using 2:" + cg +
-                          " with points pt 6 ps 0.7 title 'u.(F + Gamma)'\nset xlabel 'phase w t [deg]'\nset ylabel 'pitch [" + un.length +
-                          "]'\nplot DATA using 2:" + cv + " with lines lw 2 title 'velocity screw', DATA using 2:" + ch +
+                          " with points pt 6 ps 0.7 title 'u.(F + Gamma)'\nset xlabel 'phase w t [deg]'\nset ylabel " +
+                          gnuplot_quoted("pitch [" + un.length + "]") + "\nplot DATA using 2:" + cv + " with lines lw 2 title 'velocity screw', DATA using 2:" + ch +
                           " with lines lw 2 title 'force screw'\nunset multiplot\n",
                       1100, 750);
         }
@@ -778,7 +778,7 @@ void run(const Options& o) {
       const std::string script = "set multiplot layout 2,1 title " +
                                  gnuplot_quoted("Fixed-axis metrics of " + model.info().name + " at " + lv + " (ligamental axis " + geo.axis_spec + ")") +
                                  "\nset logscale x\nset grid\nset format x '%g'\nset key outside right\nset lmargin 12\n" +
-                                 "set logscale y\nset ylabel 'distance from the axis [" + un.length + "]'\nplot " + p1 +
+                                 "set logscale y\nset ylabel " + gnuplot_quoted("distance from the axis [" + un.length + "]") + "\nplot " + p1 +
                                  "\nunset logscale y\nset ylabel 'angle [deg]'\nset xlabel 'frequency [Hz]'\nplot " + p2 + "\nunset multiplot\n";
       render_plot(results, ".metrics", t.csv(), script, 1200, 800);
     }
@@ -845,7 +845,7 @@ void run(const Options& o) {
                        {"horizontal_plane", "the plane containing the ligamental axis with normal n3 (made perpendicular to the axis)"},
                        {"screws", ij}};
   }
-  results.add(".json", meta.dump(2) + "\n");
+  results.add(".json", json_text(meta) + "\n");
   report_written(results.commit(), o.oa.quiet);
 }
 

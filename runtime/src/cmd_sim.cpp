@@ -93,7 +93,7 @@ void register_sim_command(CLI::App& app) {
                           {"jacobian_evaluations", r.jacobian_evaluations}, {"wall_seconds", r.wall_seconds}};
     meta["duration"] = {{"value", o.duration}, {"unit", time_unit(model)}};
     meta["columns"] = table.describe_columns();
-    results.add(".json", meta.dump(2) + "\n");
+    results.add(".json", json_text(meta) + "\n");
     if (!oa.no_plot) render_plot(results, "", table.csv(), history_script(table, model), 1000, 700);
     report_written(results.commit(), oa.quiet);
   });

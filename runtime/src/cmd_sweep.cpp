@@ -113,7 +113,7 @@ class Coordinator {
                    {"points_resumed", before_}, {"points_computed", e_.size() - before_}};
     meta["columns"] = r.results.describe_columns();
     meta["timing_columns"] = r.timing.describe_columns();
-    const std::string json = meta.dump(2) + "\n";
+    const std::string json = json_text(meta) + "\n";
     results.add(".json", json);
     if (!r.sensitivity.empty()) results.add(".sobol.csv", sensitivity_csv(r, s_.plan));
     if (a_.hdf5) {
@@ -212,6 +212,7 @@ void register_sweep_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("sweep", "an analysis over axes and sampled parameter designs, on threads and MPI ranks, resumable");
   cmd->add_option("sweep", a.file, "the sweep file (TOML, format = \"ossicle-sweep/1\"; see runtime/examples/)")->required();
   cmd->add_option("--out", a.out_dir, "directory for the stream and the results")->capture_default_str();
+  cmd->parse_complete_callback([] { check_output_directory(a.out_dir, "--out"); });
   cmd->add_option("--threads", a.threads, "worker threads (default: every core; under mpirun: rank 0's computing threads, default 1, the other ranks compute one point at a time)");
   cmd->add_flag("--resume", a.resume, "continue from the stream in --out: skip the points it has");
   cmd->add_flag("--hdf5", a.hdf5, "also write the results as HDF5");

@@ -9,16 +9,20 @@
 
 namespace ossicle::runtime {
 
-// "gnuplot" or $OSSICLE_GNUPLOT; empty when it cannot be run
+// the full path of "gnuplot" (in PATH) or of $OSSICLE_GNUPLOT (a program, not a shell
+// command); empty when it cannot be run
 std::string gnuplot_program();
 
-// Renders `body` with DATA = a file holding `data`, to <stem><suffix>.png and .svg in the
+// Every piece of text in `body` (titles, labels, units, names) must come from
+// gnuplot_quoted. gnuplot runs without a shell, in the scratch directory, and is killed
+// if this process dies. Renders `body` with DATA = a file holding `data`, to <stem><suffix>.png and .svg in the
 // result set (and <stem><suffix>.gp). Returns false, with a warning on stderr, when
 // gnuplot is missing; throws std::runtime_error when gnuplot fails on the script.
 bool render_plot(ResultSet& results, const std::string& suffix, const std::string& data,
                  const std::string& body, int width = 900, int height = 600);
 
-// gnuplot's quoting for a string literal
+// The only way text goes into a gnuplot script: a single-quoted literal that gnuplot takes
+// as it is (no command substitution or expansion), on one line
 std::string gnuplot_quoted(const std::string& s);
 
 }  // namespace ossicle::runtime

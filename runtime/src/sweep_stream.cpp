@@ -8,6 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "output.hpp"
+
 namespace ossicle::runtime {
 namespace {
 
@@ -119,7 +121,7 @@ StreamWriter::StreamWriter(const std::string& path, const StreamHeader& h, bool 
     const nlohmann::json j = {{"format", stream_format}, {"sweep", h.sweep_hash}, {"model", h.model_hash},
                               {"model_name", h.model_name}, {"points", h.points}, {"coordinates", h.coordinates},
                               {"outputs", h.outputs}};
-    const std::string line = j.dump() + "\n";
+    const std::string line = json_text(j, -1) + "\n";
     if (std::fwrite(line.data(), 1, line.size(), file_) != line.size() || std::fflush(file_) != 0)
       throw std::runtime_error(path + ": cannot write the stream");
   }
@@ -133,8 +135,8 @@ void StreamWriter::append(const PointResult& r, const std::vector<double>& coord
   const nlohmann::json j = {{"index", r.index}, {"coordinates", numbers(coordinates)}, {"status", r.ok ? "ok" : "failed"},
                             {"error", r.error}, {"wall_seconds", r.wall_seconds}, {"rank", r.rank},
                             {"thread", r.thread}, {"outputs", numbers(r.outputs)}};
-  // invalid UTF-8 in an error message is replaced, not thrown on
-  const std::string line = j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+  // invalid UTF-8 in an error message is escaped, not thrown on
+  const std::string line = json_text(j, -1) + "\n";
   if (std::fwrite(line.data(), 1, line.size(), file_) != line.size() || std::fflush(file_) != 0)
     throw std::runtime_error(path_ + ": cannot append to the stream (disk full?)");
 }
