@@ -133,7 +133,8 @@ bool render_plot(ResultSet& results, const std::string& suffix, const std::strin
       "\nset datafile separator comma\nset key autotitle columnhead\n"
       "set terminal pngcairo size " + size + " noenhanced font ',10'\n"
       "set output " + gnuplot_quoted(png_name) + "\n" + body;
-  for (const std::string format : {"png", "svg"}) {
+  for (const char* format_name : {"png", "svg"}) {
+    const std::string format = format_name;
     const std::string image = stem + "." + format;
     const fs::path script = dir / (image + ".gp");
     write_scratch(script, "DATA = " + gnuplot_quoted(data_name) +

@@ -8,5 +8,5 @@ ossicle_fuzz_target(model_file SECONDS 60 LIBRARIES ossicle_generator DICTIONARY
 ossicle_fuzz_target(parameter_file SECONDS 30 LIBRARIES ossicle_runtime DICTIONARY toml.dict)
 ossicle_fuzz_target(waveform SECONDS 30 LIBRARIES ossicle_runtime)
 ossicle_fuzz_target(input_spec SECONDS 30 LIBRARIES ossicle_runtime DICTIONARY input_spec.dict)
-ossicle_fuzz_target(load_deflection SECONDS 30 LIBRARIES ossicle_runtime)
+ossicle_fuzz_target(load_deflection SECONDS 30 LIBRARIES ossicle_runtime DICTIONARY load_deflection.dict)
 ossicle_fuzz_target(sweep_file SECONDS 30 LIBRARIES ossicle_runtime DICTIONARY toml.dict)

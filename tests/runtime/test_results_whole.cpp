@@ -148,15 +148,17 @@ TEST(GnuplotText, UserModelTextIsNeverRun) {
   const fs::path marker = dir.path() / "marker", out = dir.path() / "out", cache = dir.path() / "cache";
   std::string model = ReadFile(ossicle::test_support::source("tests/models/two_mass_chain.toml"));
   const std::string hostile = "`touch " + marker.string() + "` it's @x ^{2}";
-  for (const std::string plain :
+  for (const char* plain_text :
        {"Two masses in a chain on springs and dampers, driven by a pressure (mg-mm-ms)",
         "displacement of mass 1 along n1", "ground to mass 1"}) {
+    const std::string plain = plain_text;
     ASSERT_NE(model.find(plain), std::string::npos) << plain;
     model.replace(model.find(plain), plain.size(), hostile);
   }
   const fs::path file = dir.path() / "hostile_text.toml";
   { std::ofstream(file) << model; }
-  for (const std::string run : {"freq", "sim"}) {
+  for (const char* run_name : {"freq", "sim"}) {
+    const std::string run = run_name;
     const Outcome r = Ossicle(run + " " + ShellQuoted(file.string()) + " --quiet --cache " + ShellQuoted(cache.string()) +
                                   " --out " + ShellQuoted(out.string()) +
                                   (run == "sim" ? " --tone 1kHz@100dB --for 1ms" : " --points 12"),
