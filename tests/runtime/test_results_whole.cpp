@@ -207,7 +207,7 @@ TEST(ResultsWhole, BlockedNameLeavesNothingForFreq) {
   EXPECT_EQ(Listing(out), std::vector<std::string>{"middle_ear_model_2.freq.json"}) << Joined(Listing(out));
 }
 
-// A second run over a complete first one, blocked on its last file: the first set stays
+// A second run over a complete first one, blocked on one of its plots: the first set stays
 // as it was (not a mix of the two).
 TEST(ResultsWhole, BlockedNameKeepsThePreviousSet) {
   TempDir dir;
@@ -215,7 +215,7 @@ TEST(ResultsWhole, BlockedNameKeepsThePreviousSet) {
   ASSERT_EQ(Ossicle("freq middle_ear_model_2 --quiet --no-plot --points 12 --out " + ShellQuoted(out.string()), dir).status, 0);
   const std::string csv = ReadFile(out / "middle_ear_model_2.freq.csv");
   const auto before = Listing(out);
-  // the plots come after the table: block the last of them
+  // the plots come after the table: block one of them
   fs::create_directories(out / "middle_ear_model_2.freq.umbo_velocity.gp");
   const Outcome r = Ossicle("freq middle_ear_model_2 --quiet --points 13 --out " + ShellQuoted(out.string()), dir);
   EXPECT_NE(r.status, 0);
@@ -225,6 +225,29 @@ TEST(ResultsWhole, BlockedNameKeepsThePreviousSet) {
   expected.push_back("middle_ear_model_2.freq.umbo_velocity.gp");
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(Listing(out), expected) << Joined(Listing(out));
+}
+
+// A move that fails after others succeeded (a later file's name is a mount point:
+// rename gives EBUSY, which no check before the moves can foresee): the files already
+// moved are rolled back to the previous set, and no temporary stays.
+TEST(ResultsWhole, AMoveFailingMidwayRollsBackTheSet) {
+  TempDir dir;
+  const fs::path out = dir.path() / "out", last = out / "middle_ear_model_2.freq.umbo_velocity.gp";
+  ASSERT_EQ(Ossicle("freq middle_ear_model_2 --quiet --points 12 --out " + ShellQuoted(out.string()), dir).status, 0);
+  const std::string csv = ReadFile(out / "middle_ear_model_2.freq.csv"), json = ReadFile(out / "middle_ear_model_2.freq.json");
+  const auto before = Listing(out);
+  { std::ofstream(dir.path() / "pinned") << "pinned\n"; }
+  ASSERT_EQ(std::system(("mount --bind " + ShellQuoted((dir.path() / "pinned").string()) + " " + ShellQuoted(last.string())).c_str()), 0)
+      << "mount --bind failed (the test needs root)";
+  const Outcome r = Ossicle("freq middle_ear_model_2 --quiet --points 13 --out " + ShellQuoted(out.string()), dir);
+  const std::string pinned = ReadFile(last);
+  (void)std::system(("umount " + ShellQuoted(last.string())).c_str());
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find(last.string()), std::string::npos) << r.err;
+  EXPECT_EQ(pinned, "pinned\n");
+  EXPECT_EQ(ReadFile(out / "middle_ear_model_2.freq.csv"), csv);
+  EXPECT_EQ(ReadFile(out / "middle_ear_model_2.freq.json"), json);
+  EXPECT_EQ(Listing(out), before) << Joined(Listing(out));
 }
 
 TEST(ResultsWhole, BlockedNameLeavesNothingForGenerate) {
