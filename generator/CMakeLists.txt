@@ -2,8 +2,9 @@
 configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.hpp @ONLY)
 
 add_library(ossicle_generator STATIC
-  chain.cpp constraints.cpp derivation.cpp emit.cpp equations.cpp evaluator.cpp expression_limits.cpp
-  kinematics.cpp model.cpp model_file.cpp program.cpp system.cpp units.cpp write_files.cpp)
+  chain.cpp constraints.cpp default_check.cpp derivation.cpp emit.cpp equations.cpp evaluator.cpp expression_limits.cpp
+  kinematics.cpp model.cpp model_file.cpp program.cpp system.cpp units.cpp user_text.cpp
+  write_files.cpp)
 target_include_directories(ossicle_generator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                     ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(ossicle_generator PUBLIC PkgConfig::GINAC Eigen3::Eigen Boost::headers

@@ -65,6 +65,11 @@ struct CrossCheck {
 };
 CrossCheck cross_check(Derivation& d, int states, unsigned seed, bool try_symbolic);
 
+// Refuses (ModelError) equations of motion that are not finite, or whose mass matrix is
+// singular, at the default parameters and the reference configuration (u = 0, in = 0,
+// t = 0); a coordinate that moves no mass is named.
+void check_at_defaults(Derivation& d);
+
 // True when e is zero after writing out sin/cos as independent symbols with
 // sin² + cos² = 1 (enough for the trigonometric identities of rotation matrices).
 bool is_zero_symbolically(const GiNaC::ex& e);

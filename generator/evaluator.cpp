@@ -76,6 +76,10 @@ double Evaluator::eval(const ex& e) const {
     if (name == "sinh") return std::sinh(a);
     if (name == "cosh") return std::cosh(a);
     if (name == "tanh") return std::tanh(a);
+    if (name == "asinh") return std::asinh(a);
+    if (name == "acosh") return std::acosh(a);
+    if (name == "atanh") return std::atanh(a);
+    if (name == "atan2") return std::atan2(a, eval(e.op(1)));
     if (name == "csgn") return a > 0 ? 1.0 : (a < 0 ? -1.0 : 0.0);
     if (name == "step") return a > 0 ? 1.0 : (a < 0 ? 0.0 : 0.5);
     throw std::runtime_error("Evaluator: function '" + name + "' is not supported");

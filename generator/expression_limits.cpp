@@ -136,23 +136,40 @@ std::string expression_text_problem(std::string_view text) {
   // per open parenthesis (and the top level), the largest exponent of the powers inside,
   // multiplied out through the powers of powers
   std::vector<double> inside{1};
+  std::vector<bool> call{false};  // per open parenthesis: it opens a function's arguments
+  int calls = 0;                  // of the open parentheses, how many are calls
   double closed = 1;          // the same for the group that closed last
   bool after_group = false;   // the last character that is not a space was ')'
+  bool after_name = false;    // the last character that is not a space ended a name
   for (std::size_t i = 0; i < text.size();) {
     const char c = text[i];
     if (c == '(') {
       inside.push_back(1);
+      call.push_back(after_name);
       if (static_cast<int>(inside.size()) - 1 > max_nesting)
         return "parentheses are nested more than " + std::to_string(max_nesting) + " deep";
-      after_group = false;
+      if (after_name && ++calls > max_call_nesting)
+        return "function calls are nested more than " + std::to_string(max_call_nesting) +
+               " deep at '" + cut(text.substr(0, i + 1)) + "'";
+      after_group = after_name = false;
       ++i;
     } else if (c == ')') {
       if (inside.size() > 1) {  // an unbalanced ')' is GiNaC's to report
         closed = inside.back();
         inside.pop_back();
+        if (call.back()) --calls;
+        call.pop_back();
       }
       after_group = true;
+      after_name = false;
       ++i;
+    } else if (is_name_start(c)) {
+      while (i < text.size() && is_name_char(text[i])) ++i;
+      after_group = false;
+      after_name = true;
+    } else if (is_digit(c) || c == '.') {  // a number: its digits never end a name
+      while (i < text.size() && (is_digit(text[i]) || text[i] == '.')) ++i;
+      after_group = after_name = false;
     } else if (c == '^') {
       const double base = after_group ? closed : 1;
       const std::size_t at = i;
@@ -172,9 +189,9 @@ std::string expression_text_problem(std::string_view text) {
         return "powers of powers multiply their exponents beyond " +
                std::to_string(max_exponent) + " at '" + cut(text.substr(0, i)) + "'";
       inside.back() = std::max(inside.back(), product);
-      after_group = false;
+      after_group = after_name = false;
     } else {
-      if (!std::isspace(static_cast<unsigned char>(c))) after_group = false;
+      if (!std::isspace(static_cast<unsigned char>(c))) after_group = after_name = false;
       ++i;
     }
   }
@@ -187,10 +204,10 @@ std::string parsed_expression_problem(const GiNaC::ex& e) {
     return "it has the exponent " + cut(exponent) + "; expected at most " +
            std::to_string(max_exponent) + " in magnitude";
   double largest = 0;
-  expanded_terms(e, largest);
+  expanded_terms(pow(e, 2), largest);
   if (largest > max_expanded_terms)
-    return "expanded, it would have more than " + std::to_string(static_cast<long>(max_expanded_terms)) +
-           " terms";
+    return "expanded, its square (as in a kinetic energy) would have more than " +
+           std::to_string(static_cast<long>(max_expanded_terms)) + " terms";
   return "";
 }
 

@@ -16,6 +16,7 @@
 #include "errors.hpp"
 #include "model_file.hpp"
 #include "option_values.hpp"
+#include "user_text.hpp"
 #include "version.hpp"
 #include "write_files.hpp"
 
@@ -62,7 +63,12 @@ int main(int argc, char** argv) {
     };
     try {
       if (a == "--out") out_dir = value();
-      else if (a == "--source-name") source_name = value();
+      else if (a == "--source-name") {
+        source_name = value();
+        // it goes into the banner of the generated files, as a model file's name does
+        const std::string problem = free_text_problem(source_name, text_limits::max_path);
+        if (!problem.empty()) throw std::invalid_argument(problem);
+      }
       else if (a == "--states") states = integer_option(value(), 1, 100000);
       else if (a == "--tolerance") tolerance = number_option(value(), 0);
       // the benchmark goes to 10 links; a thousand would derive for hours

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "errors.hpp"
+#include "user_text.hpp"
 
 namespace ossicle {
 namespace {
@@ -58,7 +59,13 @@ std::string show(std::string_view s, char quote) {
   constexpr std::size_t kMaxShown = 60;
   std::string out(1, quote);
   std::size_t shown = 0;
-  for (char c : s) {
+  auto escaped = [&](unsigned char u) {
+    char buf[8];
+    std::snprintf(buf, sizeof buf, "\\x%02X", static_cast<unsigned>(u));
+    out += buf;
+  };
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const char c = s[i];
     const auto u = static_cast<unsigned char>(c);
     const bool continuation = (u & 0xC0) == 0x80;  // never cut a UTF-8 sequence
     if (shown >= kMaxShown && !continuation) {
@@ -66,13 +73,17 @@ std::string show(std::string_view s, char quote) {
       break;
     }
     if (!continuation) ++shown;
-    if (c == quote || c == '\\') {
+    // a C1 control character, U+0080..U+009F, is 0xC2 then 0x80..0x9F in UTF-8
+    const auto next = i + 1 < s.size() ? static_cast<unsigned char>(s[i + 1]) : 0u;
+    if (u == 0xC2 && next >= 0x80 && next <= 0x9F) {
+      escaped(u);
+      escaped(static_cast<unsigned char>(next));
+      ++i;
+    } else if (c == quote || c == '\\') {
       out += '\\';
       out += c;
     } else if (u < 0x20 || u == 0x7F) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\x%02X", static_cast<unsigned>(u));
-      out += buf;
+      escaped(u);
     } else {
       out += c;
     }
@@ -153,9 +164,22 @@ class Table {
     return s->get();
   }
   std::string req_string(std::string_view key) const { return string_of(key, require(key)); }
-  std::string opt_string(std::string_view key, std::string fallback = "") const {
+
+  // Free text (a description, a unit): one line of printable UTF-8 of sane length, as it
+  // is copied into the generated code's comments and string tables (see user_text.hpp).
+  std::string text_of(std::string_view key, const toml::node& node, std::size_t max_bytes) const {
+    std::string s = string_of(key, node);
+    if (const std::string problem = free_text_problem(s, max_bytes); !problem.empty())
+      fail_at(node, "'" + std::string(key) + "' of " + subject_ + " " + text_q(s) +
+                        " cannot be used: " + problem);
+    return s;
+  }
+  std::string req_text(std::string_view key, std::size_t max_bytes) const {
+    return text_of(key, require(key), max_bytes);
+  }
+  std::string opt_text(std::string_view key, std::size_t max_bytes) const {
     const toml::node* node = find(key);
-    return node ? string_of(key, *node) : fallback;
+    return node ? text_of(key, *node, max_bytes) : std::string();
   }
 
   std::string ident_of(std::string_view key, const toml::node& node) const {
@@ -167,6 +191,16 @@ class Table {
   std::string opt_ident(std::string_view key) const {
     const toml::node* node = find(key);
     return node ? ident_of(key, *node) : std::string();
+  }
+
+  // The name an entry defines: an identifier that the generated code can hold where it
+  // puts it (user_text.hpp: no keyword, reserved name or macro).
+  std::string req_name(NameUse use) const {
+    std::string s = req_ident("name");
+    if (const std::string problem = name_problem(s, use); !problem.empty())
+      fail_at(require("name"), "the name of " + subject_ + " cannot be used: " + problem +
+                                   "; choose another name");
+    return s;
   }
 
   double number_of(std::string_view key, const toml::node& node) const {
@@ -265,6 +299,9 @@ void read_section(const Table& root, std::string_view key, std::string_view noun
     root.fail_at(*node,
                  "'" + k + "' must be an array of tables ([[" + k + "]]); got " + type_name(*node));
   }
+  if (array->size() > max_section_entries)
+    root.fail_at(*node, "'" + k + "' has " + std::to_string(array->size()) +
+                            " entries; expected at most " + std::to_string(max_section_entries));
   const std::string file = root.where().file;
   std::map<std::string, SourceLocation> seen;
   for (std::size_t i = 0; i < array->size(); ++i) {
@@ -298,10 +335,10 @@ CoordinateDef read_coordinate(const Table& t) {
   t.check_keys({"name", "unit", "reference", "description"});
   CoordinateDef c;
   c.where = t.where();
-  c.name = t.req_ident("name");
-  c.unit = t.req_string("unit");
+  c.name = t.req_name(NameUse::other);
+  c.unit = t.req_text("unit", text_limits::max_unit);
   c.reference = t.opt_number("reference", 0.0);
-  c.description = t.opt_string("description");
+  c.description = t.opt_text("description", text_limits::max_description);
   return c;
 }
 
@@ -309,10 +346,10 @@ ParameterDef read_parameter(const Table& t) {
   t.check_keys({"name", "value", "unit", "description"});
   ParameterDef p;
   p.where = t.where();
-  p.name = t.req_ident("name");
+  p.name = t.req_name(NameUse::parameter);
   p.value = t.req_number("value");
-  p.unit = t.opt_string("unit");
-  p.description = t.opt_string("description");
+  p.unit = t.opt_text("unit", text_limits::max_unit);
+  p.description = t.opt_text("description", text_limits::max_description);
   return p;
 }
 
@@ -320,9 +357,9 @@ InputDef read_input(const Table& t) {
   t.check_keys({"name", "unit", "description"});
   InputDef in;
   in.where = t.where();
-  in.name = t.req_ident("name");
-  in.unit = t.opt_string("unit");
-  in.description = t.opt_string("description");
+  in.name = t.req_name(NameUse::other);
+  in.unit = t.opt_text("unit", text_limits::max_unit);
+  in.description = t.opt_text("description", text_limits::max_description);
   return in;
 }
 
@@ -330,7 +367,7 @@ FrameDef read_frame(const Table& t) {
   t.check_keys({"name", "parent", "rotation", "translation", "origin"});
   FrameDef f;
   f.where = t.where();
-  f.name = t.req_ident("name");
+  f.name = t.req_name(NameUse::other);
   f.parent = t.req_ident("parent");
   const bool rotation = t.find("rotation") != nullptr;
   const bool translation = t.find("translation") != nullptr;
@@ -359,10 +396,10 @@ PointDef read_point(const Table& t) {
   t.check_keys({"name", "parent", "position", "description"});
   PointDef p;
   p.where = t.where();
-  p.name = t.req_ident("name");
+  p.name = t.req_name(NameUse::other);
   p.parent = t.req_ident("parent");
   p.position = t.req_expr("position");
-  p.description = t.opt_string("description");
+  p.description = t.opt_text("description", text_limits::max_description);
   return p;
 }
 
@@ -370,7 +407,7 @@ BodyDef read_body(const Table& t) {
   t.check_keys({"name", "frame", "mass_centre", "mass", "inertia"});
   BodyDef b;
   b.where = t.where();
-  b.name = t.req_ident("name");
+  b.name = t.req_name(NameUse::other);
   b.frame = t.req_ident("frame");
   b.mass_centre = t.req_ident("mass_centre");
   b.mass = t.req_expr("mass");
@@ -392,7 +429,7 @@ ParticleDef read_particle(const Table& t) {
   t.check_keys({"name", "point", "mass"});
   ParticleDef p;
   p.where = t.where();
-  p.name = t.req_ident("name");
+  p.name = t.req_name(NameUse::other);
   p.point = t.req_ident("point");
   p.mass = t.req_expr("mass");
   return p;
@@ -404,7 +441,7 @@ SpringDef read_spring(const Table& t, std::string_view coefficient) {
   t.check_keys({"name", coefficient, "expression", "displacement", "distance"});
   SpringDef s;
   s.where = t.where();
-  s.name = t.req_ident("name");
+  s.name = t.req_name(NameUse::other);
   s.coefficient = t.req_expr(coefficient);
   KeyList present;
   for (std::string_view m : measures) {
@@ -442,7 +479,7 @@ ForceDef read_force(const Table& t) {
   t.check_keys({"name", "point", "vector"});
   ForceDef f;
   f.where = t.where();
-  f.name = t.req_ident("name");
+  f.name = t.req_name(NameUse::other);
   f.point = t.req_ident("point");
   f.vector = t.req_expr("vector");
   return f;
@@ -452,7 +489,7 @@ TorqueDef read_torque(const Table& t) {
   t.check_keys({"name", "frame", "vector", "reaction_frame"});
   TorqueDef q;
   q.where = t.where();
-  q.name = t.req_ident("name");
+  q.name = t.req_name(NameUse::other);
   q.frame = t.req_ident("frame");
   q.vector = t.req_expr("vector");
   q.reaction_frame = t.opt_ident("reaction_frame");
@@ -463,7 +500,7 @@ ConstraintDef read_constraint(const Table& t) {
   t.check_keys({"name", "expression", "point", "along", "value", "eliminates", "order"});
   ConstraintDef c;
   c.where = t.where();
-  c.name = t.req_ident("name");
+  c.name = t.req_name(NameUse::other);
   const KeyList point_form = {"point", "along", "value"};
   const bool has_expression = t.find("expression") != nullptr;
   bool has_point_form = false;
@@ -531,7 +568,10 @@ ModelDef read_model(const std::string& file, const toml::table& doc) {
   const Table header(file, *model->as_table(), "[model]", "in [model]");
   header.check_keys({"name", "description", "units"});
   m.name = header.req_ident("name");
-  m.description = header.opt_string("description");
+  if (const std::string problem = name_problem(m.name, NameUse::model); !problem.empty())
+    header.fail_at(header.require("name"), "the model's name cannot be used: " + problem +
+                                               "; choose another name");
+  m.description = header.opt_text("description", text_limits::max_description);
   if (const toml::node* units = header.find("units")) {
     m.units = header.string_of("units", *units);
     if (m.units != "mg-mm-ms" && m.units != "SI") {
@@ -567,6 +607,12 @@ ModelDef read_model(const std::string& file, const toml::table& doc) {
   return m;
 }
 
+// The file's name is copied into every message and into the generated files' banners.
+void check_file_name(const std::string& name) {
+  if (const std::string problem = free_text_problem(name, text_limits::max_path); !problem.empty())
+    throw ModelError({text_q(name), 0}, "cannot use this model file name: " + problem);
+}
+
 struct FileCloser {
   void operator()(std::FILE* f) const { std::fclose(f); }
 };
@@ -574,6 +620,7 @@ struct FileCloser {
 }  // namespace
 
 ModelDef parse_model_text(const std::string& text, const std::string& file_name) {
+  check_file_name(file_name);
   toml::table doc;
 #if TOML_EXCEPTIONS
   try {
@@ -597,6 +644,7 @@ ModelDef parse_model_text(const std::string& text, const std::string& file_name)
 }
 
 ModelDef read_model_file(const std::string& path) {
+  check_file_name(path);
   errno = 0;
   std::unique_ptr<std::FILE, FileCloser> f(std::fopen(path.c_str(), "rb"));
   if (!f) {

@@ -14,6 +14,12 @@
 
 namespace ossicle {
 
+// The most entries one section ([[parameters]], [[bodies]], ...) may hold. The largest
+// bundled model has about a hundred of any kind; the generator's and the compiler's work
+// grows faster than linearly with the number of names (a model of 100,000 parameters took
+// minutes), so a file with more is refused by the limit's name instead.
+constexpr std::size_t max_section_entries = 1000;
+
 // Reads and parses a model file. ModelDef.source_file is `path` as given and
 // ModelDef.source_text the bytes read. Throws ModelError ("file:line: message") on any
 // syntactic or schema error, and ModelError at {path, 0} if the file cannot be read.

@@ -42,10 +42,15 @@ namespace {
 // piecewise constant: its derivative is zero everywhere except at 0, where the moment
 // jumps and the joint's state-set logic (locking and releasing z8 ... z10, section 3.2.4),
 // not a derivative, decides what happens. So the derivative of csgn is taken as 0.
+// The same holds for step(x), the sign's 0-to-1 form.
+bool is_jump_derivative(const ex& e) {
+  if (!GiNaC::is_a<GiNaC::fderivative>(e)) return false;
+  const unsigned serial = GiNaC::ex_to<GiNaC::function>(e).get_serial();
+  return serial == GiNaC::csgn_SERIAL::serial || serial == GiNaC::step_SERIAL::serial;
+}
+
 bool has_sign_derivative(const ex& e) {
-  if (GiNaC::is_a<GiNaC::fderivative>(e) &&
-      GiNaC::ex_to<GiNaC::function>(e).get_serial() == GiNaC::csgn_SERIAL::serial)
-    return true;
+  if (is_jump_derivative(e)) return true;
   for (std::size_t i = 0; i < e.nops(); ++i)
     if (has_sign_derivative(e.op(i))) return true;
   return false;
@@ -53,9 +58,7 @@ bool has_sign_derivative(const ex& e) {
 
 struct DropSignDerivatives : GiNaC::map_function {
   ex operator()(const ex& e) override {
-    if (GiNaC::is_a<GiNaC::fderivative>(e) &&
-        GiNaC::ex_to<GiNaC::function>(e).get_serial() == GiNaC::csgn_SERIAL::serial)
-      return 0;
+    if (is_jump_derivative(e)) return 0;
     return e.map(*this);
   }
 };

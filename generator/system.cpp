@@ -58,7 +58,29 @@ std::string text_of(const ex& e) {
   return s.str();
 }
 
+// A number in e that is no finite double (GiNaC computes exactly, 10^400 included), in
+// double's notation, or "".
+std::string beyond_double(const ex& e) {
+  if (GiNaC::is_a<GiNaC::numeric>(e)) {
+    const GiNaC::numeric& n = GiNaC::ex_to<GiNaC::numeric>(e);
+    const double v = n.real().to_double();
+    if (std::isfinite(v)) return "";
+    const GiNaC::numeric magnitude = GiNaC::abs(n);
+    std::ostringstream s;
+    s << (n.is_real() && n.is_negative() ? "-" : "") << "1e"
+      << static_cast<long>(std::floor(GiNaC::log(magnitude).to_double() / std::log(10.0)));
+    return s.str();
+  }
+  for (std::size_t i = 0; i < e.nops(); ++i)
+    if (std::string inner = beyond_double(e.op(i)); !inner.empty()) return inner;
+  return "";
+}
+
 ex read_sign(const GiNaC::exvector& args) { return GiNaC::csgn(args[0]); }
+// |x| as x·sign(x): GiNaC's own abs treats its argument as complex, and its derivative,
+// (x + conjugate(x))/(2|x|), has no kernel form and is 0/0 at x = 0. Every quantity of a
+// model is real, and with d sign(x)/dx = 0 (program.cpp) the derivative is sign(x).
+ex read_abs(const GiNaC::exvector& args) { return args[0] * GiNaC::csgn(args[0]); }
 
 // A double as the exact rational it is (m · 2^e), so that a coordinate locked at 0 or a
 // parameter set to 0 cancels exactly (cos(0) = 1, not a floating 1.0).
@@ -119,6 +141,7 @@ const GiNaC::prototype_table& prototypes() {
       if (std::find(std::begin(kAllowed), std::end(kAllowed), key.first) != std::end(kAllowed))
         t[key] = reader;
     t[std::make_pair(std::string("sign"), std::size_t{1})] = read_sign;
+    t[std::make_pair(std::string("abs"), std::size_t{1})] = read_abs;
     return t;
   }();
   return table;
@@ -338,10 +361,47 @@ GiNaC::exmap System::default_values() const {
   return m;
 }
 
+// The first name in `text` that is neither in the parser's table nor a function call, as
+// GiNaC's reader splits the text (numbers are [0-9.]+, names [A-Za-z_][A-Za-z0-9_]*), or "".
+std::string System::unknown_name(const std::string& text) const {
+  auto name_char = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
+  for (std::size_t i = 0; i < text.size();) {
+    const char c = text[i];
+    if (std::isdigit(static_cast<unsigned char>(c)) || c == '.') {
+      while (i < text.size() && (std::isdigit(static_cast<unsigned char>(text[i])) || text[i] == '.')) ++i;
+    } else if (std::isalpha(static_cast<unsigned char>(c)) || c == '_') {
+      const std::size_t start = i;
+      while (i < text.size() && name_char(text[i])) ++i;
+      std::size_t next = i;
+      while (next < text.size() && std::isspace(static_cast<unsigned char>(text[next]))) ++next;
+      const std::string name = text.substr(start, i - start);
+      // GiNaC's reader takes these as its constants (declared as such in the constructor)
+      const bool constant = name == "I" || name == "Pi" || name == "Euler" || name == "Catalan";
+      if ((next >= text.size() || text[next] != '(') && !constant && !table_.count(name))
+        return name;
+    } else {
+      ++i;
+    }
+  }
+  return "";
+}
+
 ex System::scalar(const Expression& e, const std::string& what, const Dimension* expected) const {
   if (e.empty()) throw ModelError(e.where, what + " is empty");
   if (const std::string problem = expression_text_problem(e.text); !problem.empty())
     throw ModelError(e.where, "cannot read " + what + ": " + problem);
+  // said in the model's words rather than as GiNaC's "find_or_insert_symbol: symbol not found"
+  if (const std::string name = unknown_name(e.text); !name.empty()) {
+    const std::size_t underscore = name.rfind('_');
+    const std::string frame = underscore == std::string::npos ? "" : name.substr(0, underscore);
+    const std::string axis = underscore == std::string::npos ? "" : name.substr(underscore + 1);
+    if (!frame.empty() && (axis == "1" || axis == "2" || axis == "3") && frame_index(frame) < 0)
+      throw ModelError(e.where, "cannot read " + what + " '" + e.text + "': unknown frame '" +
+                                    frame + "' in unit vector '" + name + "'");
+    throw ModelError(e.where, "cannot read " + what + " '" + e.text + "': unknown name '" + name +
+                                  "'; expected a coordinate, parameter or input of the model, "
+                                  "t, pi, or a unit vector <Frame>_<1|2|3>");
+  }
   ex result;
   try {
     GiNaC::parser reader(const_cast<GiNaC::symtab&>(table_), true, prototypes());
@@ -354,6 +414,10 @@ ex System::scalar(const Expression& e, const std::string& what, const Dimension*
   }
   if (const std::string problem = parsed_expression_problem(result); !problem.empty())
     throw ModelError(e.where, "cannot read " + what + " '" + e.text + "': " + problem);
+  if (const std::string number = beyond_double(result); !number.empty())
+    throw ModelError(e.where, "cannot read " + what + " '" + e.text + "': the number " + number +
+                                  " is beyond the range of double (about 1.8e308), where the "
+                                  "kernels compute");
   const Dimension d = dimension_of(result, e.where);
   // a bare number is taken to be in the coherent unit of whatever is expected
   if (expected && d != *expected && !GiNaC::is_a<GiNaC::numeric>(result))
@@ -448,6 +512,13 @@ Dimension System::dimension_of(const ex& e, const SourceLocation& where) const {
   if (is_a<function>(e)) {
     const std::string name = ex_to<function>(e).get_name();
     if (name == "abs") return dimension_of(e.op(0), where);
+    if (name == "atan2") {  // the angle of the point (x, y): any dimension, the same for both
+      const Dimension y = dimension_of(e.op(0), where), x = dimension_of(e.op(1), where);
+      if (x != y)
+        throw ModelError(where, "the arguments of atan2 in '" + text_of(e) + "' have dimensions " +
+                                    y.str() + " and " + x.str() + "; expected the same");
+      return dimensions::none;
+    }
     if (name == "csgn" || name == "step") {
       dimension_of(e.op(0), where);
       return dimensions::none;
@@ -855,6 +926,9 @@ void System::validate_defaults() const {
     if (!GiNaC::is_a<GiNaC::numeric>(v) || !GiNaC::ex_to<GiNaC::numeric>(v).is_real())
       throw ModelError(w, what + " does not evaluate to a real number at the default parameters "
                                "(it may depend only on parameters)");
+    // CLN's floats reach far beyond double's range, the kernels' arithmetic does not
+    if (!std::isfinite(x))
+      throw ModelError(w, what + " is beyond the range of double at the default parameters");
     return x;
   };
   auto only_parameters = [&](const ex& e, const SourceLocation& w, const std::string& what) {

@@ -194,6 +194,7 @@ class System {
   Dimension dimension_of(const GiNaC::ex& e, const SourceLocation& where) const;
 
  private:
+  std::string unknown_name(const std::string& text) const;
   void declare(const std::string& name, const std::string& kind, const SourceLocation& where);
   void resolve_frames();
   void resolve_points();

@@ -29,6 +29,11 @@ endfunction()
 ossicle_test(test_model_file)
 ossicle_test(test_expression_limits)
 ossicle_test(test_bad_input)
+# compiles what the emitter writes with the system compiler and loads it, as the runtime
+# does with user models
+ossicle_test(test_emitted_text ${CMAKE_DL_LIBS})
+target_include_directories(test_emitted_text PRIVATE ${PROJECT_SOURCE_DIR}/runtime/include)
+target_compile_definitions(test_emitted_text PRIVATE OSSICLE_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
 ossicle_test(test_program)
 # The drift test re-derives every bundled model: only where they are regenerated (in the
 # sanitizer build, OSSICLE_REGENERATE=OFF, the committed kernels are compiled as they are).

@@ -113,8 +113,32 @@ const BadCase kCases[] = {
     {"chained_power", {"mass of body 'rod'", "chained power"}},
     {"unknown_function", {"mass of body 'rod'", "factorial"}},
     {"expression_too_long", {"mass of body 'rod'", "4199 characters; expected at most 4000"}},
-    {"expansion_too_large", {"position of point 'G'", "more than 100000 terms"}},
+    {"expansion_too_large", {"position of point 'G'", "more than 2000 terms"}},
     {"division_by_zero", {"mass of body 'rod'", "'m/0'", "division by zero"}},
+    // Within the text limits, but the derivations' work is not: a power of a sum of
+    // functions took minutes (the kinetic energy squares it), 31 nested calls seconds.
+    {"function_power", {"position of point 'G'", "its square", "more than 2000 terms"}},
+    {"nested_functions", {"rotation angle of frame 'A'", "function calls are nested more than 8"}},
+    // Free text reaches the generated code's comments and strings: one printable line.
+    {"description_newline",
+     {"'description' of parameter 'm'", "control character U+000A", "\\x0A__attribute__"}},
+    {"model_description_include", {"'description' of [model]", "U+000D"}},
+    {"unit_with_tab", {"'unit' of parameter 'J'", "U+0009"}},
+    {"description_invalid_utf8", {"'description' of parameter 'L'", "U+0085"}},
+    // Names become C++ identifiers in the generated code (user_text.hpp).
+    {"parameter_named_keyword", {"parameter 'class'", "'class' is a C++ keyword"}},
+    {"parameter_named_values", {"parameter 'values'", "struct Parameters"}},
+    {"parameter_named_macro", {"parameter 'M_PI'", "macro"}},
+    {"model_named_std", {"model's name", "'std'", "namespace"}},
+    {"coordinate_named_reserved", {"coordinate '__q1'", "double underscore"}},
+    // Numbers GiNaC holds exactly but the kernels' doubles cannot.
+    {"constant_beyond_double", {"mass of body 'rod'", "1e400", "beyond the range of double"}},
+    {"mass_beyond_double", {"mass of body 'rod'", "beyond the range of double"}},
+    // Messages in the model's words.
+    {"unknown_frame_unit_vector", {"position of point 'G'", "unknown frame 'B9' in unit vector 'B9_3'"}},
+    {"missing_model_name", {"[model] has no 'name'"}},
+    {"unused_coordinate", {"coordinate(s) 'q2'", "appears in no kinetic energy"}},
+    {"atan2_dimensions", {"atan2", "dimensions L and 1"}},
 };
 
 // Names the case in test names and failure messages (not the default: its bytes).
@@ -181,6 +205,52 @@ TEST(BadInputControl, PiIsUsable) {
       Generate(ShellQuoted(model.string()) + " --quiet --out " + ShellQuoted(out.string()), tmp);
   EXPECT_EQ(run.exit_code, 0) << run.err;
   EXPECT_TRUE(fs::is_regular_file(out / "bad.cpp")) << run.err;
+}
+
+// The model file's name goes into every message and into the banner of the generated
+// files: a name with a newline in it is refused before anything is read, in one line.
+TEST(BadInvocation, FileNameWithANewlineIsRefused) {
+  TempDir tmp;
+  const fs::path model = tmp.path() / "evil\n__attribute__((constructor)) static void f() {}.toml";
+  fs::copy_file(fs::path(OSSICLE_SOURCE_DIR) / "tests/bad_models/base.toml", model);
+  const fs::path out = tmp.path() / "out";
+  fs::create_directory(out);
+  const Outcome run = Generate(ShellQuoted(model.string()) + " --out " + ShellQuoted(out.string()), tmp);
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  EXPECT_NE(run.err.find("cannot use this model file name"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("U+000A"), std::string::npos) << run.err;
+  EXPECT_EQ(run.err.find('\n'), run.err.size() - 1) << "not a single line:\n" << run.err;
+  EXPECT_TRUE(fs::is_empty(out)) << Join(Contents(out));
+
+  const Outcome named = Generate("tests/bad_models/base.toml --source-name " +
+                                     ShellQuoted("a\n#include </etc/passwd>") + " --out " +
+                                     ShellQuoted(out.string()),
+                                 tmp);
+  EXPECT_EQ(named.exit_code, 2) << named.err;
+  EXPECT_NE(named.err.find("--source-name"), std::string::npos) << named.err;
+  EXPECT_TRUE(fs::is_empty(out)) << Join(Contents(out));
+}
+
+// A product of constants beyond double in a place the reader does not evaluate (a
+// position): Kane's and Lagrange's equations agree, both infinite, so the kernels' values
+// at the defaults are checked before anything is written.
+TEST(BadInputDefaults, EquationsBeyondDoubleAreRefused) {
+  TempDir tmp;
+  std::string text = ReadFile(fs::path(OSSICLE_SOURCE_DIR) / "tests/bad_models/base.toml");
+  const std::string position = "position = \"-L*A_2\"";
+  const std::size_t at = text.find(position);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, position.size(), "position = \"-L*A_2*1" + std::string(200, '0') + "\"");
+  const fs::path model = tmp.path() / "overflow.toml";
+  std::ofstream(model, std::ios::binary) << text;
+  const fs::path out = tmp.path() / "out";
+  fs::create_directory(out);
+  const Outcome run =
+      Generate(ShellQuoted(model.string()) + " --quiet --out " + ShellQuoted(out.string()), tmp);
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  EXPECT_EQ(run.err.rfind(model.string() + ": ", 0), 0u) << run.err;
+  EXPECT_NE(run.err.find("mass matrix entry (q1, q1) is not finite"), std::string::npos) << run.err;
+  EXPECT_TRUE(fs::is_empty(out)) << Join(Contents(out));
 }
 
 TEST(BadInvocation, MissingModelFile) {

@@ -51,8 +51,38 @@ TEST(ExpressionLimits, ReadExpressionsBeyondTheLimitsAreRefused) {
   // x^40 * x^40 is x^80: each power is within the text limit, their product is not
   EXPECT_NE(parsed_expression_problem(pow(x, 40) * pow(x, 40)).find("exponent 80"), std::string::npos);
   // (a+b+c+d+e)^40 would expand to C(44, 4) = 135751 terms
-  EXPECT_NE(parsed_expression_problem(pow(a + b + c + d + e, 40)).find("more than 100000 terms"),
+  EXPECT_NE(parsed_expression_problem(pow(a + b + c + d + e, 40)).find("more than 2000 terms"),
             std::string::npos);
+}
+
+// The limits bound the derivations' work, not only the text's size: these took from
+// seconds to minutes (each is squared in a kinetic energy, differentiated, multiplied out
+// and cross-checked symbolically) and are refused at once.
+TEST(ExpressionLimits, WorkBeyondTheLimitsIsRefused) {
+  const GiNaC::symbol q("q"), L("L");
+  const GiNaC::ex trig = sin(q) + cos(q) + sin(2 * q) + cos(2 * q);
+  // its square expands to C(4 + 2n - 1, 2n) terms: 969 at n = 8, 6545 at n = 16
+  EXPECT_EQ(parsed_expression_problem(-L * pow(trig, 8)), "");
+  for (int n : {12, 16, 64})
+    EXPECT_NE(parsed_expression_problem(-L * pow(trig, n)).find("its square"), std::string::npos) << n;
+  // (1+q+sin q+cos q+tan q+sinh q)^6: 462 terms, 6188 squared (9.5 s before the limit)
+  const GiNaC::ex six = 1 + q + sin(q) + cos(q) + tan(q) + sinh(q);
+  EXPECT_NE(parsed_expression_problem(pow(six, 6)).find("more than 2000 terms"), std::string::npos);
+  // a long plain sum is still fine: 60 terms, 1830 squared
+  GiNaC::ex sum = 0;
+  for (int i = 1; i <= 60; ++i) sum += pow(L, i % 5) * pow(q, i / 5);
+  EXPECT_EQ(parsed_expression_problem(sum), "");
+
+  std::string nested = "q";
+  for (int depth = 1; depth <= 8; ++depth) nested = (depth % 2 ? "sin(" : "cos(") + nested + ")";
+  EXPECT_EQ(expression_text_problem(nested), "") << nested;
+  EXPECT_EQ(expression_text_problem("2*((((((((((q))))))))))"), "");  // parentheses, not calls
+  EXPECT_EQ(expression_text_problem("sin(q)*cos(q)*sin(q)*cos(q)*sin(q)*cos(q)*sin(q)*cos(q)*sin(q)"), "");
+  EXPECT_NE(expression_text_problem("sin(" + nested + ")").find("function calls are nested more than 8"),
+            std::string::npos);
+  std::string deep = "q";
+  for (int depth = 0; depth < 31; ++depth) deep = "sin(" + deep + ")";
+  EXPECT_NE(expression_text_problem(deep).find("nested more than 8"), std::string::npos);
 }
 
 }  // namespace

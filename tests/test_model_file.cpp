@@ -391,6 +391,97 @@ TEST(ModelFile, DuplicateNamesWithinSection) {
   EXPECT_EQ(m.dampers.size(), 1u);
 }
 
+// Names become C++ identifiers in the generated code (the model's a namespace and a C
+// symbol, a parameter's an accessor of struct Parameters): a keyword, a reserved name, a
+// macro of the included headers or a name the generated code uses there would otherwise
+// pass and break the compile of the generated .cpp (or change what it means).
+TEST(ModelFile, NamesTheGeneratedCodeCannotHoldAreRefusedAtTheirLine) {
+  struct Case {
+    const char* name;
+    const char* why;
+  };
+  const Case kEverywhere[] = {
+      {"class", "C++ keyword"},   {"int", "C++ keyword"},       {"namespace", "C++ keyword"},
+      {"and", "C++ keyword"},     {"this", "C++ keyword"},      {"register", "C++ keyword"},
+      {"double", "C++ keyword"},  {"xor_eq", "C++ keyword"},    {"compl", "C++ keyword"},
+      {"co_await", "C++ keyword"}, {"NAN", "macro"},            {"NULL", "macro"},
+      {"M_PI", "macro"},          {"M_PIl", "macro"},           {"INFINITY", "macro"},
+      {"HUGE_VALF", "macro"},     {"FP_NAN", "macro"},          {"math_errhandling", "macro"},
+      {"errno", "macro"},         {"assert", "macro"},          {"OSSICLE_COLD", "macro"},
+      {"__x", "double underscore"}, {"a__b", "double underscore"}, {"_X", "underscore"},
+      {"_x", "underscore"}};
+  for (const Case& c : kEverywhere) {
+    const std::string n = c.name;
+    ExpectError("[model]\nname = \"" + n + "\"\n", 2, {"model's name", "'" + n + "'", c.why});
+    ExpectError(kHeader + "[[parameters]]\nname = \"" + n + "\"\nvalue = 1\n", 4,
+                {"parameter '" + n + "'", c.why, "choose another name"});
+    ExpectError(kHeader + "[[coordinates]]\nname = \"" + n + "\"\nunit = \"rad\"\n", 4,
+                {"coordinate '" + n + "'", c.why});
+    ExpectError(kHeader + "[[points]]\nname = \"" + n + "\"\nparent = \"O\"\nposition = \"0\"\n", 4,
+                {"point '" + n + "'", c.why});
+  }
+  // names of the generated code's own, where they would collide
+  for (const char* n : {"std", "table", "model", "models", "ossicle", "ossicle_model", "sign_of",
+                        "Parameters"})
+    ExpectError("[model]\nname = \"" + std::string(n) + "\"\n", 2, {"model's namespace"});
+  for (const char* n : {"values", "data", "Parameters", "std"})
+    ExpectError(kHeader + "[[parameters]]\nname = \"" + std::string(n) + "\"\nvalue = 1\n", 4,
+                {"struct Parameters"});
+  // ... and only there: names that merely resemble them are fine
+  EXPECT_NO_THROW(Parse("[model]\nname = \"values\"\n[[parameters]]\nname = \"table\"\nvalue = 1\n"
+                        "[[parameters]]\nname = \"M_1\"\nvalue = 1\n[[parameters]]\nname = \"x_\"\n"
+                        "value = 1\n[[parameters]]\nname = \"classy\"\nvalue = 1\n"));
+}
+
+// Free text is copied into comments and string tables of the generated code: one line of
+// printable UTF-8 of sane length, or refused at its line.
+TEST(ModelFile, FreeTextMustBeOneLineOfPrintableText) {
+  const std::string param = kHeader + "[[parameters]]\nname = \"k\"\nvalue = 1\n";
+  for (const char* text : {"a\\nb", "a\\rb", "a\\tb", "a\\u0001b", "\\u007f", "x\\u0085y",
+                           "ends in a backslash\\\\\\n"})
+    ExpectError(param + "description = \"" + text + "\"\n", 6,
+                {"'description' of parameter 'k'", "control character"});
+  ExpectError(param + "unit = \"m\\n#include <x>\"\n", 6, {"'unit' of parameter 'k'", "U+000A"});
+  ExpectError("[model]\nname = \"m\"\ndescription = \"x\\n__attribute__((constructor))\"\n", 3,
+              {"'description' of [model]", "U+000A"});
+  ExpectError(kHeader + "[[coordinates]]\nname = \"q\"\nunit = \"rad\"\ndescription = \"" +
+                  std::string(1001, 'x') + "\"\n",
+              6, {"1001 bytes; expected at most 1000"});
+  ExpectError(kHeader + "[[inputs]]\nname = \"p\"\nunit = \"" + std::string(101, 'm') + "\"\n", 5,
+              {"'unit' of input 'p'", "expected at most 100"});
+  // what descriptions hold is fine: UTF-8, quotes, backslashes, question marks, #include
+  // ("?" "?/": a trigraph in this file's own literals would draw -Wtrigraphs)
+  const ModelDef m =
+      Parse(param + "description = \"µm, \\\"quoted\\\", a\\\\b?" "?/ #include <x>\"\n");
+  EXPECT_EQ(m.parameters.at(0).description, "µm, \"quoted\", a\\b?" "?/ #include <x>");
+}
+
+// Invalid UTF-8 cannot come through TOML, but parse_model_text's file name can hold it
+// (any path can), and the name goes into messages and the generated banners.
+TEST(ModelFile, FileNamesWithControlCharactersOrInvalidUtf8AreRefused) {
+  for (const std::string& name : {std::string("a\nb.toml"), std::string("a\rb.toml"),
+                                 std::string("bad\xff.toml")}) {
+    try {
+      parse_model_text(kHeader, name);
+      ADD_FAILURE() << "accepted the file name " << name;
+    } catch (const ModelError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("cannot use this model file name"), std::string::npos) << what;
+      EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    }
+  }
+  EXPECT_THROW(read_model_file("no\nsuch.toml"), ModelError);
+}
+
+// The generator's work grows faster than linearly with the number of names: a section
+// beyond the limit is refused by the limit's name, not after minutes.
+TEST(ModelFile, SectionsBeyondTheEntryLimitAreRefused) {
+  std::string text = kHeader;
+  for (std::size_t i = 0; i <= max_section_entries; ++i)
+    text += "[[parameters]]\nname = \"p" + std::to_string(i) + "\"\nvalue = 1\n";
+  ExpectError(text, 3, {"'parameters' has 1001 entries; expected at most 1000"});
+}
+
 // Whatever the text, the reader either returns a model or throws ModelError: every prefix of
 // the example stands in for the half-written files an editor or a fuzzer would send.
 TEST(ModelFile, EveryPrefixOfExampleIsHandled) {
