@@ -139,6 +139,7 @@ const BadCase kCases[] = {
     {"unknown_frame_unit_vector", {"position of point 'G'", "unknown frame 'B9' in unit vector 'B9_3'"}},
     {"missing_model_name", {"[model] has no 'name'"}},
     {"unused_coordinate", {"coordinate(s) 'q2'", "appears in no kinetic energy"}},
+    {"coordinates_not_independent", {"mass matrix is singular", "'q1', 'q2'"}},
     {"atan2_dimensions", {"atan2", "dimensions L and 1"}},
 };
 
