@@ -299,9 +299,10 @@ void read_section(const Table& root, std::string_view key, std::string_view noun
     root.fail_at(*node,
                  "'" + k + "' must be an array of tables ([[" + k + "]]); got " + type_name(*node));
   }
-  if (array->size() > max_section_entries)
+  const std::size_t max_entries = k == "coordinates" ? max_coordinates : max_section_entries;
+  if (array->size() > max_entries)
     root.fail_at(*node, "'" + k + "' has " + std::to_string(array->size()) +
-                            " entries; expected at most " + std::to_string(max_section_entries));
+                            " entries; expected at most " + std::to_string(max_entries));
   const std::string file = root.where().file;
   std::map<std::string, SourceLocation> seen;
   for (std::size_t i = 0; i < array->size(); ++i) {

@@ -19,6 +19,10 @@ namespace ossicle {
 // grows faster than linearly with the number of names (a model of 100,000 parameters took
 // minutes), so a file with more is refused by the limit's name instead.
 constexpr std::size_t max_section_entries = 1000;
+// ... and coordinates at most as many as the benchmark chain may have links (--chain):
+// the derivation's work grows with a power of their number (a thousand would derive
+// for hours).
+constexpr std::size_t max_coordinates = 100;
 
 // Reads and parses a model file. ModelDef.source_file is `path` as given and
 // ModelDef.source_text the bytes read. Throws ModelError ("file:line: message") on any

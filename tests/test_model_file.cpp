@@ -480,6 +480,10 @@ TEST(ModelFile, SectionsBeyondTheEntryLimitAreRefused) {
   for (std::size_t i = 0; i <= max_section_entries; ++i)
     text += "[[parameters]]\nname = \"p" + std::to_string(i) + "\"\nvalue = 1\n";
   ExpectError(text, 3, {"'parameters' has 1001 entries; expected at most 1000"});
+  std::string coordinates = kHeader;
+  for (std::size_t i = 0; i <= max_coordinates; ++i)
+    coordinates += "[[coordinates]]\nname = \"q" + std::to_string(i) + "\"\nunit = \"rad\"\n";
+  ExpectError(coordinates, 3, {"'coordinates' has 101 entries; expected at most 100"});
 }
 
 // Whatever the text, the reader either returns a model or throws ModelError: every prefix of
