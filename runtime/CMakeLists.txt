@@ -12,6 +12,7 @@ add_library(ossicle_runtime STATIC
   src/screw.cpp src/screw_analysis.cpp
   src/joint_map.cpp src/sampling.cpp src/sweep_plan.cpp src/sweep_points.cpp src/sweep_stream.cpp
   src/sweep_run.cpp src/sweep_mpi.cpp src/sweep_results.cpp src/hdf5_table.cpp
+  src/run_limits.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/model_abi_text.cpp)
 target_include_directories(ossicle_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src
                                                   ${CMAKE_CURRENT_SOURCE_DIR}/include)

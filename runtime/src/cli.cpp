@@ -2,12 +2,23 @@
 
 #include <cstdio>
 
+#include "option_values.hpp"
 #include "registry.hpp"
 
 namespace ossicle::runtime::cli {
 
 std::string command_line;
 int exit_status = 0;
+
+const CLI::Validator& finite_number() {
+  static const CLI::Validator check(
+      [](std::string& text) {
+        double v = 0;
+        return ossicle::whole_finite_number(text, v) ? std::string() : "expected a finite number, got '" + text + "'";
+      },
+      "FINITE");
+  return check;
+}
 
 void add_model_arguments(CLI::App& app, ModelArguments& a) {
   app.add_option("model", a.model,

@@ -34,6 +34,11 @@ struct InputArguments {
   std::string tone, burst, click, waveform;
 };
 
+// A check for numeric options: the whole text a finite number. CLI11 reads "inf", "nan"
+// and "1e999" into a double, and an infinite tolerance or frequency then surfaces as a
+// misleading failure deep in the run ("mass matrix not positive definite").
+const CLI::Validator& finite_number();
+
 void add_model_arguments(CLI::App& app, ModelArguments& a);
 void add_input_arguments(CLI::App& app, InputArguments& a);
 // the pressure the input arguments ask for, or null

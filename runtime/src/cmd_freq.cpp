@@ -10,6 +10,7 @@
 #include "linear.hpp"
 #include "plot.hpp"
 #include "registry.hpp"
+#include "run_limits.hpp"
 
 namespace ossicle::runtime::cli {
 namespace {
@@ -84,17 +85,17 @@ void register_freq_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("freq", "steady-state frequency response: (K - w^2 M + i w C) X = B P, per pascal");
   add_model_arguments(*cmd, ma);
   add_output_arguments(*cmd, oa);
-  cmd->add_option("--from", from, "lowest frequency [Hz]")->capture_default_str();
-  cmd->add_option("--to", to, "highest frequency [Hz]")->capture_default_str();
+  cmd->add_option("--from", from, "lowest frequency [Hz]")->capture_default_str()->check(finite_number());
+  cmd->add_option("--to", to, "highest frequency [Hz]")->capture_default_str()->check(finite_number());
   cmd->add_option("--points", points, "number of frequencies")->capture_default_str();
   static CLI::Option* step_given = nullptr;
-  step_given = cmd->add_option("--step", step, "frequency step [Hz] (a linear grid; overrides --points)");
+  step_given = cmd->add_option("--step", step, "frequency step [Hz] (a linear grid; overrides --points)")->check(finite_number());
   cmd->add_flag("--linear", linear_grid, "a linear grid (default: logarithmic)");
   cmd->add_option("--pressure", pressures, "input levels for amplitude columns, e.g. 80dB 120dB 2Pa")->delimiter(',');
   cmd->add_option("--method", method, "auto, direct (LU per frequency) or modal (checked against direct)")->capture_default_str();
   cmd->add_option("--compare", other, "a second model on the same grid and in the same plot (e.g. published:model_2)");
   cmd->add_option("--drive", drive_input, "the model input the pressure drives (default: its pressure input)");
-  cmd->add_option("--footplate-area", footplate_area, "stapes footplate area [mm^2] for the pressure gain")->capture_default_str();
+  cmd->add_option("--footplate-area", footplate_area, "stapes footplate area [mm^2] for the pressure gain")->capture_default_str()->check(finite_number());
   cmd->callback([] {
     if (step_given->count() && !(step > 0))
       throw std::invalid_argument("--step must be a positive frequency step, got " + std::to_string(step));
@@ -109,8 +110,18 @@ void register_freq_command(CLI::App& app) {
     for (const auto& p : pressures) levels.push_back(parse_tone_amplitude_pa(p));
     const auto silence = make_silence();  // a pressure object only to choose the input
     const Drive drive = make_drive(model, silence.get(), drive_input);
+    const auto outputs = response_outputs(model, m.parameters.values, footplate_area);
+    {
+      // the response (complex, per output and frequency), its table and CSV text; twice with --compare
+      const double P = static_cast<double>(f.size()), O = static_cast<double>(outputs.size());
+      const double columns = 1 + O * (2 + static_cast<double>(levels.size()));
+      check_memory((other.empty() ? 1 : 2) * (P * O * 16 + table_bytes(P, columns)), "freq",
+                   format_count(P) + " frequencies of " + format_count(columns) + " columns, the CSV alone about " +
+                       format_bytes(P * columns * 24),
+                   "use fewer --points");
+    }
     const LinearSystem sys = linear_system(model, m.parameters.values);
-    const FrequencyResponse r = frequency_response(model, sys, drive, response_outputs(model, m.parameters.values, footplate_area), f, method);
+    const FrequencyResponse r = frequency_response(model, sys, drive, outputs, f, method);
 
     std::unique_ptr<Dynamics> second;
     ParameterValues second_parameters;

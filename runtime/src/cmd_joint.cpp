@@ -14,6 +14,7 @@
 #include "joint.hpp"
 #include "numbers.hpp"
 #include "plot.hpp"
+#include "run_limits.hpp"
 
 namespace ossicle::runtime::cli {
 namespace {
@@ -95,8 +96,8 @@ void register_joint_command(CLI::App& app) {
   add_input_arguments(*cmd, ia);
   cmd->add_option("--for", duration, "duration, e.g. 20ms")->required();
   cmd->add_option("--dt", step, "output step (default: duration/1000)");
-  cmd->add_option("--atol", atol, "absolute tolerance")->capture_default_str();
-  cmd->add_option("--rtol", rtol, "relative tolerance")->capture_default_str();
+  cmd->add_option("--atol", atol, "absolute tolerance")->capture_default_str()->check(finite_number());
+  cmd->add_option("--rtol", rtol, "relative tolerance")->capture_default_str()->check(finite_number());
   cmd->add_option("--q0", q0,
                   "initial coordinates, comma-separated (locked ones at their lock value)");
   cmd->add_option("--u0", u0, "initial speeds, comma-separated (locked ones 0)");
@@ -104,7 +105,7 @@ void register_joint_command(CLI::App& app) {
                   "the model input the pressure drives (default: its pressure input)");
   cmd->add_option("--hold", hold,
                   "impose a lock only if |reaction after the impulse| <= hold * threshold")
-      ->capture_default_str();
+      ->capture_default_str()->check(finite_number());
   cmd->add_option("--dwell", dwell,
                   "minimum time a coordinate stays in a new state before it can change again, e.g. "
                   "0.01ms (default 0)");
@@ -118,7 +119,7 @@ void register_joint_command(CLI::App& app) {
                 "do not refine sampled extrema (a double crossing inside one sampling interval can "
                 "then be missed)");
   cmd->add_option("--event-tol", event_tol, "bracket of a located event, model time units")
-      ->capture_default_str();
+      ->capture_default_str()->check(finite_number());
   cmd->add_option("--max-step", max_step,
                   "bound on the integration step, e.g. 0.01ms (default: none)");
   cmd->callback([] {
@@ -160,6 +161,15 @@ void register_joint_command(CLI::App& app) {
     for (const auto& name : lockable)
       o.lockable[static_cast<size_t>(coordinate_index(model, name, "--lockable"))] = 1;
 
+    // the memory the run holds, refused before it starts beyond the limit (run_limits.hpp)
+    if (o.duration > 0 && o.output_step >= 0) {
+      const double samples = std::floor(o.duration / (o.output_step > 0 ? o.output_step : o.duration / 1000)) + 2;
+      const double columns = 2 + 4.0 * n + 7;  // t, p_in, q, u, R_, free_, energies
+      if (samples <= 1e8)
+        check_memory(samples * (3.5 * n + 3) * 8 + table_bytes(samples, columns), "joint over " + duration,
+                     format_count(samples) + " output samples of about " + format_count(columns) + " columns",
+                     "use a larger --dt or a shorter --for");
+    }
     const JointResult r = simulate_joint(model, p, drive, o);
     const Table table = joint_table(model, p, drive, r, o.lockable);
     int released = 0, imposed = 0, crossed = 0;

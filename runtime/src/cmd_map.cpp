@@ -16,6 +16,7 @@
 #include "numbers.hpp"
 #include "plot.hpp"
 #include "progress.hpp"
+#include "worker_pool.hpp"
 
 namespace ossicle::runtime::cli {
 namespace {
@@ -51,12 +52,12 @@ void register_map_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("map", "where the joint opens over sound level x frequency (paper 3), tone bursts in parallel");
   add_model_arguments(*cmd, ma);
   add_output_arguments(*cmd, oa);
-  cmd->add_option("--from", from, "lowest frequency [Hz]")->capture_default_str();
-  cmd->add_option("--to", to, "highest frequency [Hz]")->capture_default_str();
+  cmd->add_option("--from", from, "lowest frequency [Hz]")->capture_default_str()->check(finite_number());
+  cmd->add_option("--to", to, "highest frequency [Hz]")->capture_default_str()->check(finite_number());
   cmd->add_option("--points", points, "frequencies (logarithmic)")->capture_default_str();
   cmd->add_option("--levels", levels, "levels FROM:TO:STEP in dB SPL")->capture_default_str();
   cmd->add_option("--locked", locked, "the joint's coordinates, locked at the start")->capture_default_str();
-  cmd->add_option("--periods", periods, "burst length in periods (at least --min-duration)")->capture_default_str();
+  cmd->add_option("--periods", periods, "burst length in periods (at least --min-duration)")->capture_default_str()->check(finite_number());
   cmd->add_option("--min-duration", min_duration, "shortest burst")->capture_default_str();
   cmd->add_option("--threads", threads, "worker threads (default: every core)");
   cmd->callback([] {
@@ -81,7 +82,7 @@ void register_map_command(CLI::App& app) {
         cells.push_back(cell);
       }
     std::atomic<size_t> next{0}, done{0};
-    auto work = [&] {
+    auto work = [&](int) {
       for (size_t c = next++; c < cells.size(); c = next++) {
         Cell& cell = cells[c];
         try {
@@ -92,10 +93,9 @@ void register_map_command(CLI::App& app) {
         ++done;
       }
     };
-    const int workers = threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency());
+    const int workers = std::min(worker_threads(threads, "--threads"), static_cast<int>(cells.size()));
     const auto start = std::chrono::steady_clock::now();
-    std::vector<std::thread> pool;
-    for (int w = 0; w < workers; ++w) pool.emplace_back(work);
+    WorkerPool pool(workers, work, [&] { next = cells.size(); });
     Progress progress("ossicle: map of " + model.info().name + " (" + std::to_string(cells.size()) + " bursts, " +
                           std::to_string(workers) + " threads)",
                       !oa.quiet);
@@ -103,7 +103,7 @@ void register_map_command(CLI::App& app) {
       progress.update(static_cast<double>(done) / static_cast<double>(cells.size()));
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    for (auto& t : pool) t.join();
+    pool.join();
     progress.finish();
     for (const auto& cell : cells)
       if (!cell.error.empty())

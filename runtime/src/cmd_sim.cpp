@@ -7,6 +7,7 @@
 #include "inputs.hpp"
 #include "numbers.hpp"
 #include "plot.hpp"
+#include "run_limits.hpp"
 #include "transient.hpp"
 
 namespace ossicle::runtime::cli {
@@ -44,8 +45,8 @@ void register_sim_command(CLI::App& app) {
   cmd->add_option("--for", duration, "duration, e.g. 50ms")->required();
   cmd->add_option("--dt", step, "output step, e.g. 0.01ms (default: duration/1000)");
   cmd->add_option("--method", method, "dopri5 (default) or rosenbrock4 (stiff)")->capture_default_str();
-  cmd->add_option("--atol", atol, "absolute tolerance")->capture_default_str();
-  cmd->add_option("--rtol", rtol, "relative tolerance")->capture_default_str();
+  cmd->add_option("--atol", atol, "absolute tolerance")->capture_default_str()->check(finite_number());
+  cmd->add_option("--rtol", rtol, "relative tolerance")->capture_default_str()->check(finite_number());
   cmd->add_option("--q0", q0, "initial coordinates, comma-separated (default: reference)");
   cmd->add_option("--u0", u0, "initial speeds, comma-separated (default: rest)");
   cmd->add_option("--drive", drive_input, "the model input the pressure drives (default: its pressure input)");
@@ -65,6 +66,12 @@ void register_sim_command(CLI::App& app) {
     o.q0 = parse_values(q0, model.n(), "--q0");
     o.u0 = parse_values(u0, model.n(), "--u0");
     o.progress = !oa.quiet;
+    check_transient_options(model, o);
+    check_memory(transient_memory(model, o), "sim over " + duration,
+                 format_count(transient_samples(o)) + " output samples of " + format_count(transient_columns(model, o)) +
+                     " columns; the CSV alone about " +
+                     format_bytes(transient_samples(o) * transient_columns(model, o) * 24),
+                 "use a larger --dt or a shorter --for");
     const TransientResult r = simulate(model, m.parameters.values, drive, o);
     const Table table = transient_table(model, m.parameters.values, drive, r);
     if (!oa.quiet) {

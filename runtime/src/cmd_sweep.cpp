@@ -8,6 +8,7 @@
 // points (at most 255) when some failed — their errors are in the metadata.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -18,9 +19,11 @@
 #include "hdf5_table.hpp"
 #include "progress.hpp"
 #include "registry.hpp"
+#include "run_limits.hpp"
 #include "sweep_results.hpp"
 #include "sweep_run.hpp"
 #include "sweep_stream.hpp"
+#include "worker_pool.hpp"
 
 namespace ossicle::runtime::cli {
 namespace {
@@ -29,7 +32,7 @@ namespace fs = std::filesystem;
 struct SweepArguments {
   std::string file, out_dir = "results", cache_dir;
   int threads = 0;
-  bool resume = false, hdf5 = false, quiet = false;
+  bool resume = false, fresh = false, hdf5 = false, quiet = false;
 };
 
 // Everything a process needs before the first point: done on every rank, so that a bad
@@ -40,6 +43,24 @@ struct Setup {
   std::vector<std::string> sources;
   std::unique_ptr<SweepEvaluator> evaluator;
 };
+
+// The results held until the end (every point's record, the tables and their CSV) and
+// what the threads hold at once (a transient's samples), against OSSICLE_MAX_MEMORY.
+void check_sweep_memory(const Setup& s, int threads) {
+  const SweepEvaluator& e = *s.evaluator;
+  const double points = static_cast<double>(e.size());
+  const double columns = static_cast<double>(e.plan().coordinate_names().size() + e.output_columns().size()) + 6;
+  double per_point = 0;
+  if (s.plan.analysis == SweepAnalysis::transient) {
+    const auto& t = s.plan.transient;
+    const double samples = std::floor(t.run_s / (t.output_step_s > 0 ? t.output_step_s : t.run_s / 1000)) + 2;
+    per_point = samples * (2.0 * s.model->n() + 3) * 8;
+  }
+  check_memory(points * (columns * 8 + 200) + table_bytes(points, columns) + threads * per_point, "the sweep",
+               format_count(points) + " points of " + format_count(columns) + " columns on " + std::to_string(threads) +
+                   " thread" + (threads == 1 ? "" : "s"),
+               "split it into several sweep files or use fewer --threads");
+}
 
 Setup prepare(const SweepArguments& a) {
   Setup s;
@@ -55,7 +76,7 @@ Setup prepare(const SweepArguments& a) {
   std::vector<double> p = sweep_parameters(s.plan, *s.model, &s.sources);
   s.evaluator = std::make_unique<SweepEvaluator>(s.plan, *s.model, std::move(p));
   if (a.hdf5 && !built_with_hdf5()) throw std::invalid_argument("--hdf5: this ossicle was built without HDF5");
-  if (a.threads < 0) throw std::invalid_argument("--threads must be positive");
+  check_sweep_memory(s, worker_threads(a.threads, "--threads"));  // the threads bounded before any work
   return s;
 }
 
@@ -65,25 +86,27 @@ class Coordinator {
   Coordinator(const SweepArguments& a, Setup& s) : a_(a), s_(s), e_(*s.evaluator) {
     stream_path_ = (fs::path(a.out_dir) / (s.plan.name + ".stream.jsonl")).string();
     const StreamHeader header = stream_header(e_);
-    bool fresh = true;
-    size_t valid = 0;
-    if (a.resume && fs::exists(stream_path_)) {
-      StreamContents c = read_stream(stream_path_);
+    fs::create_directories(a.out_dir);
+    // opened and locked before it is read: a second sweep on this --out stops here
+    writer_ = std::make_unique<StreamWriter>(stream_path_);
+    const std::string& existing = writer_->existing();
+    if (a.resume && !existing.empty()) {
+      StreamContents c = parse_stream(existing, stream_path_);
       check_same_sweep(c.header, header, stream_path_);
       finished_ = std::move(c.finished);
-      fresh = false;
-      valid = c.valid_bytes;
+      writer_->continue_after(c.valid_bytes);
       if (!a.quiet)
         std::fprintf(stderr, "ossicle: resuming %s: %zu of %zu points done%s\n", stream_path_.c_str(), finished_.size(),
                      e_.size(), c.truncated ? " (a record cut short is dropped)" : "");
-    } else if (a.resume && !a.quiet) {
-      std::fprintf(stderr, "ossicle: nothing to resume at %s; starting the sweep\n", stream_path_.c_str());
+    } else {
+      if (!a.fresh && !existing.empty()) refuse_overwrite(existing);
+      if (a.resume && !a.quiet)
+        std::fprintf(stderr, "ossicle: nothing to resume at %s; starting the sweep\n", stream_path_.c_str());
+      writer_->start(header);
     }
     before_ = finished_.size();
     for (size_t i = 0; i < e_.size(); ++i)
       if (!finished_.count(i)) pending_.push_back(i);
-    fs::create_directories(a.out_dir);
-    writer_ = std::make_unique<StreamWriter>(stream_path_, header, fresh, valid);
   }
 
   const std::vector<size_t>& pending() const { return pending_; }
@@ -99,7 +122,7 @@ class Coordinator {
 
   // the final files; returns the number of failed points
   size_t finish(double wall, int threads, int ranks) {
-    writer_.reset();
+    // the stream stays locked until the results are written: the Coordinator's end
     const SweepResults r = assemble_results(e_, finished_);
     ResultSet results(a_.out_dir, s_.plan.name);
     results.add(".csv", r.results.csv());
@@ -130,6 +153,21 @@ class Coordinator {
   }
 
  private:
+  // a stream holding finished points is hours of work: it is not overwritten unasked
+  void refuse_overwrite(const std::string& existing) const {
+    std::string held;
+    try {
+      const StreamContents c = parse_stream(existing, stream_path_);
+      if (c.finished.empty()) return;  // a header alone: nothing is lost
+      held = "holds " + std::to_string(c.finished.size()) + " finished point" + (c.finished.size() == 1 ? "" : "s") +
+             " (of " + std::to_string(c.header.points) + ")";
+    } catch (const std::exception& e) {
+      held = "is not a stream this sweep can read (" + std::string(e.what()) + ")";
+    }
+    throw std::runtime_error(stream_path_ + ": the stream of an earlier sweep " + held +
+                             "; continue it with --resume, or discard it with --fresh");
+  }
+
   void summary(const SweepResults& r, double wall, int threads, int ranks) const {
     std::printf("%s: %zu points of %s (%s), %zu resumed, %zu failed, %.3g s on %d thread%s x %d rank%s\n",
                 s_.plan.name.c_str(), e_.size(), s_.model->info().name.c_str(), analysis_name(s_.plan.analysis), before_,
@@ -164,7 +202,7 @@ int exit_status_for(size_t failed) { return failed == 0 ? 0 : static_cast<int>(1
 void run_single(const SweepArguments& a) {
   Setup s = prepare(a);
   Coordinator c(a, s);
-  const int threads = a.threads > 0 ? a.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = worker_threads(a.threads, "--threads");
   const auto start = std::chrono::steady_clock::now();
   Progress progress("ossicle: sweep " + s.plan.name, !a.quiet);
   run_points_threaded(*s.evaluator, c.pending(), threads, c.sink(progress));
@@ -213,7 +251,9 @@ void register_sweep_command(CLI::App& app) {
   cmd->add_option("sweep", a.file, "the sweep file (TOML, format = \"ossicle-sweep/1\"; see runtime/examples/)")->required();
   cmd->add_option("--out", a.out_dir, "directory for the stream and the results")->capture_default_str();
   cmd->add_option("--threads", a.threads, "worker threads (default: every core; under mpirun: rank 0's computing threads, default 1, the other ranks compute one point at a time)");
-  cmd->add_flag("--resume", a.resume, "continue from the stream in --out: skip the points it has");
+  auto* resume = cmd->add_flag("--resume", a.resume, "continue from the stream in --out: skip the points it has");
+  cmd->add_flag("--fresh", a.fresh, "start over, discarding the points of an earlier stream in --out (without it, such a stream is refused)")
+      ->excludes(resume);
   cmd->add_flag("--hdf5", a.hdf5, "also write the results as HDF5");
   cmd->add_option("--cache", a.cache_dir, "where compiled user models are kept (default: ~/.cache/ossicle)");
   cmd->add_flag("--quiet,-q", a.quiet, "print nothing but errors");

@@ -206,7 +206,7 @@ std::unique_ptr<Pressure> make_waveform(const std::string& path) {
 }
 
 std::unique_ptr<Pressure> parse_waveform(std::string_view text, const std::string& path) {
-  std::istringstream in{std::string(text)};
+  std::istringstream in{std::string(without_bom(text))};
   std::vector<double> t, p;
   std::string line;
   int number = 0;
@@ -216,22 +216,27 @@ std::unique_ptr<Pressure> parse_waveform(std::string_view text, const std::strin
     if (line.find_first_not_of(" \t") == std::string::npos || line[0] == '#') continue;
     const auto cells = split(line, ',');
     const std::string where = path + ":" + std::to_string(number) + ": ";
-    auto cell = [&](size_t k, double& x) {
+    // 0: not a number at all, 1: a number with something after it, 2: a finite number
+    auto read = [&](size_t k, double& x) {
       size_t used = 0;
       try {
         x = std::stod(cells[k], &used);
       } catch (const std::exception&) {
-        return false;
+        return 0;
       }
-      return cells[k].find_first_not_of(" \t", used) == std::string::npos && std::isfinite(x);
+      return cells[k].find_first_not_of(" \t", used) == std::string::npos && std::isfinite(x) ? 2 : 1;
     };
     double a = 0, b = 0;
     if (cells.size() != 2)
       throw std::invalid_argument(where + "expected two columns (time in ms, pressure in Pa), got " +
                                   std::to_string(cells.size()));
-    if (!cell(0, a) || !cell(1, b)) {
-      if (t.empty() && number == 1) continue;  // a header line
-      throw std::invalid_argument(where + "not a number: '" + line + "'");
+    const int ka = read(0, a), kb = read(1, b);
+    if (ka != 2 || kb != 2) {
+      // a header is words only: a first line with a number in it is a sample with a
+      // typo, and taking it for a header would drop that sample without a word
+      if (t.empty() && number == 1 && ka == 0 && kb == 0) continue;
+      throw std::invalid_argument(where + "not a number: '" + line + "'" +
+                                  (number == 1 && (ka != 0 || kb != 0) ? " (a header line has no numbers in it)" : ""));
     }
     a *= 1e-3;
     if (!t.empty() && !(a > t.back()))

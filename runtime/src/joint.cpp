@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "progress.hpp"
+#include "run_limits.hpp"
 
 namespace ossicle::runtime {
 namespace odeint = boost::numeric::odeint;
@@ -68,8 +69,7 @@ JointResult simulate_joint(const Dynamics& model, const std::vector<double>& p, 
   if (o.output_step < 0 || !(step > 0))
     throw std::invalid_argument("joint: the output step must be positive");
   if (o.duration / step > 1e8) throw std::invalid_argument("joint: more than 1e8 output samples");
-  if (!(o.abs_tol > 0) || !(o.rel_tol > 0))
-    throw std::invalid_argument("joint: tolerances must be positive");
+  check_tolerances(o.abs_tol, o.rel_tol);
   if (o.initial.n() != n)
     throw std::invalid_argument("joint: the state set has " + std::to_string(o.initial.n()) +
                                 " entries; expected " + std::to_string(n));
@@ -92,6 +92,12 @@ JointResult simulate_joint(const Dynamics& model, const std::vector<double>& p, 
     throw std::invalid_argument("joint: hold must be positive, got " + format_g(o.hold));
   if (!(o.dwell >= 0) || !(o.max_step >= 0))
     throw std::invalid_argument("joint: dwell and max_step must not be negative");
+
+  // refused before the first step when it cannot finish within the limit (run_limits.hpp);
+  // the stiffness is left out: locked joints take the stiffest terms out of the equations
+  check_transient_work(estimate_transient_work(model, p, drive.pressure ? drive.pressure->frequency_hz() : 0.0,
+                                               o.duration, true, false),
+                       model, o.duration, false);
 
   const StateSet& set0 = o.initial;
   std::vector<double> threshold(static_cast<size_t>(n), kInf);
@@ -205,6 +211,8 @@ JointResult simulate_joint(const Dynamics& model, const std::vector<double>& p, 
     if (dt != stepper.current_time_step()) stepper.initialize(stepper.current_state(), t, dt);
     const auto [t0, t1] = stepper.do_step(std::ref(sys));
     ++r.steps;
+    // progress with the steps, not only at output samples; the clock every 1024th
+    if ((r.steps & 1023) == 0) progress.update(t1 / o.duration);
     check(stepper.current_state(), t1);
 
     // the event functions active over this step

@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <new>
 #include <string>
 
 #include "cli.hpp"
@@ -44,6 +45,11 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  } catch (const std::bad_alloc&) {
+    // what the checks before a run could not foresee (run_limits.hpp): said in words
+    std::fprintf(stderr, "ossicle: error: the run ran out of memory (std::bad_alloc); ask for fewer samples, "
+                         "points or threads, or run it on a machine with more memory\n");
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ossicle: error: %s\n", e.what());
     return 1;

@@ -33,7 +33,7 @@ std::optional<double> number(const toml::node& node) {
 std::vector<ParameterSetting> parse_parameter_file(std::string_view text, const std::string& file) {
   toml::table doc;
   try {
-    doc = toml::parse(text, std::string_view(file));
+    doc = toml::parse(without_bom(text), std::string_view(file));
   } catch (const toml::parse_error& e) {
     throw std::invalid_argument(file + ":" + std::to_string(e.source().begin.line) + ": " +
                                 std::string(e.description()));

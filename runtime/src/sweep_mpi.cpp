@@ -17,8 +17,11 @@
 #include <cstdint>
 #include <cstring>
 #include <exception>
+#include <memory>
 #include <mutex>
 #include <thread>
+
+#include "worker_pool.hpp"
 #endif
 
 namespace ossicle::runtime {
@@ -138,15 +141,23 @@ void run_points_mpi(const MpiSession& mpi, const SweepEvaluator& evaluator, cons
   // rank 0: the queue is shared by its own threads and the other ranks
   std::atomic<size_t> next{0};
   SerializedSink record(sink);
-  std::vector<std::thread> pool;
-  for (int w = 0; w < std::max(1, threads); ++w)
-    pool.emplace_back([&, w] {
-      for (size_t k = next++; k < pending.size() && !record.stopped(); k = next++) {
-        PointResult r = evaluator.evaluate(pending[k]);
-        r.thread = w;
-        record(std::move(r));
-      }
-    });
+  auto work = [&](int w) {
+    for (size_t k = next++; k < pending.size() && !record.stopped(); k = next++) {
+      PointResult r = evaluator.evaluate(pending[k]);
+      r.thread = w;
+      record(std::move(r));
+    }
+  };
+  // a pool that cannot start still answers the other ranks (with "stop"), or they would
+  // wait for work for ever
+  std::unique_ptr<WorkerPool> pool;
+  std::exception_ptr no_pool;
+  try {
+    pool = std::make_unique<WorkerPool>(std::max(1, threads), work, [&] { next = pending.size(); });
+  } catch (...) {
+    no_pool = std::current_exception();
+    next = pending.size();
+  }
   int active = mpi.size() - 1;
   std::vector<char> buffer;
   while (active > 0) {
@@ -168,7 +179,8 @@ void run_points_mpi(const MpiSession& mpi, const SweepEvaluator& evaluator, cons
     MPI_Send(&index, 1, MPI_INT64_T, status.MPI_SOURCE, tag_work, MPI_COMM_WORLD);
     if (index < 0) --active;
   }
-  for (auto& t : pool) t.join();
+  pool.reset();  // joins
+  if (no_pool) std::rethrow_exception(no_pool);
   record.rethrow();
 }
 

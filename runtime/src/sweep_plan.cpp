@@ -1,5 +1,6 @@
 #include "sweep_plan.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -11,6 +12,7 @@
 #include "emit.hpp"
 #include "inputs.hpp"
 #include "sampling.hpp"
+#include "text_file.hpp"
 
 namespace ossicle::runtime {
 namespace {
@@ -208,6 +210,7 @@ void read_sampling(const Reader& r, const toml::node& node, Sampling& s) {
 
 void read_analysis(const Reader& r, const toml::node& node, SweepPlan& plan) {
   const auto& t = r.table(node, "[analysis]");
+  plan.analysis_line = r.line(node);
   if (!t.contains("kind")) r.fail(node, "[analysis] needs kind = transient, frequency, joint_map or static");
   const std::string kind = r.string(*t.get("kind"), "analysis kind");
   auto common = [&](const toml::table& a) {
@@ -228,14 +231,16 @@ void read_analysis(const Reader& r, const toml::node& node, SweepPlan& plan) {
     }
     if (t.contains("duration")) s.duration_s = r.time_s(*t.get("duration"), "duration");
     if (t.contains("ramp")) s.ramp_s = r.time_s(*t.get("ramp"), "ramp");
-    if (t.contains("for")) s.run_s = r.time_s(*t.get("for"), "for");
+    if (t.contains("for")) s.run_s = r.time_s(*t.get("for"), "for"), s.run_line = r.line(*t.get("for"));
     if (t.contains("dt")) s.output_step_s = r.time_s(*t.get("dt"), "dt");
     if (t.contains("method")) {
       s.method = r.string(*t.get("method"), "method");
       if (s.method != "dopri5" && s.method != "rosenbrock4") r.fail(*t.get("method"), "method '" + s.method + "': expected dopri5 or rosenbrock4");
     }
-    if (t.contains("coordinates")) s.coordinates = r.strings(*t.get("coordinates"), "coordinates");
-    if (t.contains("probes")) s.probes = r.strings(*t.get("probes"), "probes"), s.all_probes = false;
+    if (t.contains("coordinates"))
+      s.coordinates = r.strings(*t.get("coordinates"), "coordinates"), s.coordinates_line = r.line(*t.get("coordinates"));
+    if (t.contains("probes"))
+      s.probes = r.strings(*t.get("probes"), "probes"), s.all_probes = false, s.probes_line = r.line(*t.get("probes"));
     if (s.signal == "tone" && s.run_s == 0) r.fail(node, "a tone needs for = \"…ms\", the length of the run");
     if (s.signal == "burst" && 2 * s.ramp_s > s.duration_s) r.fail(node, "the burst's ramps must fit twice in its duration");
     if (s.run_s == 0) s.run_s = s.duration_s;
@@ -245,7 +250,8 @@ void read_analysis(const Reader& r, const toml::node& node, SweepPlan& plan) {
     plan.analysis = SweepAnalysis::frequency;
     r.only(t, "[analysis] (frequency)", {"kind", "level", "frequency", "outputs", "method"});
     common(t);
-    if (t.contains("outputs")) plan.frequency.outputs = r.strings(*t.get("outputs"), "outputs");
+    if (t.contains("outputs"))
+      plan.frequency.outputs = r.strings(*t.get("outputs"), "outputs"), plan.frequency.outputs_line = r.line(*t.get("outputs"));
     if (t.contains("method")) {
       plan.frequency.method = r.string(*t.get("method"), "method");
       if (plan.frequency.method != "direct" && plan.frequency.method != "modal" && plan.frequency.method != "auto")
@@ -255,10 +261,12 @@ void read_analysis(const Reader& r, const toml::node& node, SweepPlan& plan) {
     plan.analysis = SweepAnalysis::joint_map;
     r.only(t, "[analysis] (joint_map)", {"kind", "level", "frequency", "locked", "periods", "min_duration"});
     common(t);
-    if (t.contains("locked")) plan.joint_map.locked = r.strings(*t.get("locked"), "locked");
+    if (t.contains("locked"))
+      plan.joint_map.locked = r.strings(*t.get("locked"), "locked"), plan.joint_map.locked_line = r.line(*t.get("locked"));
     if (plan.joint_map.locked.empty()) r.fail(*t.get("locked"), "locked: nothing is locked, nothing can open");
     if (t.contains("periods")) {
       plan.joint_map.periods = r.number(*t.get("periods"), "periods");
+      plan.joint_map.periods_line = r.line(*t.get("periods"));
       if (!(plan.joint_map.periods > 0 && plan.joint_map.periods <= 1e6)) r.fail(*t.get("periods"), "periods must be positive (at most 1e6)");
     }
     if (t.contains("min_duration")) plan.joint_map.min_duration_s = r.time_s(*t.get("min_duration"), "min_duration");
@@ -269,7 +277,8 @@ void read_analysis(const Reader& r, const toml::node& node, SweepPlan& plan) {
       plan.load_mn = r.number(*t.get("load"), "load [mN]");
       if (!(plan.load_mn > 0)) r.fail(*t.get("load"), "load must be positive");
     }
-    if (t.contains("targets")) plan.statics.targets = r.strings(*t.get("targets"), "targets");
+    if (t.contains("targets"))
+      plan.statics.targets = r.strings(*t.get("targets"), "targets"), plan.statics.targets_line = r.line(*t.get("targets"));
     if (t.contains("removed")) plan.statics.removed = r.strings(*t.get("removed"), "removed");
     if (t.contains("locked")) plan.statics.locked = r.strings(*t.get("locked"), "locked");
     if (t.contains("joint")) plan.statics.joint = r.string(*t.get("joint"), "joint");
@@ -308,6 +317,18 @@ size_t SweepPlan::sample_count() const {
   return sampling.n;
 }
 
+std::string SweepPlan::at(int line) const { return source + (line ? ":" + std::to_string(line) : std::string()) + ": "; }
+
+std::pair<double, double> SweepPlan::frequency_range() const {
+  double lo = frequency_hz, hi = frequency_hz;
+  for (const auto& a : axes)
+    if (a.name == "frequency" && !a.values.empty()) {
+      lo = *std::min_element(a.values.begin(), a.values.end());
+      hi = *std::max_element(a.values.begin(), a.values.end());
+    }
+  return {lo, hi};
+}
+
 std::vector<std::string> SweepPlan::coordinate_names() const {
   std::vector<std::string> v;
   for (const auto& a : axes) v.push_back(a.name);
@@ -321,7 +342,7 @@ SweepPlan parse_sweep(std::string_view text, const std::string& source_name) {
   plan.text_hash = ossicle::content_hash(std::string(text));
   toml::table doc;
   try {
-    doc = toml::parse(text, source_name);
+    doc = toml::parse(without_bom(text), source_name);
   } catch (const toml::parse_error& e) {
     throw std::invalid_argument(source_name + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
   }
@@ -395,17 +416,11 @@ SweepPlan parse_sweep(std::string_view text, const std::string& source_name) {
   return plan;
 }
 
-SweepPlan read_sweep(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::invalid_argument(path + ": cannot read the sweep file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_sweep(text.str(), path);
-}
+SweepPlan read_sweep(const std::string& path) { return parse_sweep(read_text_file(path, "sweep file"), path); }
 
 void check_against_model(const SweepPlan& plan, const Dynamics& model) {
   const auto& names = model.parameter_names();
-  auto at = [&](int line) { return plan.source + (line ? ":" + std::to_string(line) : std::string()) + ": "; };
+  auto at = [&](int line) { return plan.at(line); };
   auto known = [&] {
     std::string s;
     for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
@@ -422,21 +437,22 @@ void check_against_model(const SweepPlan& plan, const Dynamics& model) {
   for (const auto& r : plan.sampling.ranges) parameter(r.name, r.line);
   for (size_t i = 0; i < plan.fixed_parameters.size(); ++i)
     parameter(plan.fixed_parameters[i].first, plan.fixed_parameter_lines[i]);
-  auto coordinate = [&](const std::string& name, const char* what) {
+  auto coordinate = [&](const std::string& name, const char* what, int line) {
     for (const auto& c : model.coordinate_names())
       if (c == name) return;
     std::string list;
     for (const auto& c : model.coordinate_names()) list += (list.empty() ? "" : ", ") + c;
-    throw std::invalid_argument(plan.source + ": " + what + ": model " + model.info().name + " has no coordinate '" + name +
+    throw std::invalid_argument(at(line) + what + ": model " + model.info().name + " has no coordinate '" + name +
                                 "'; its coordinates: " + list);
   };
   if (plan.analysis == SweepAnalysis::transient) {
-    for (const auto& c : plan.transient.coordinates) coordinate(c, "coordinates");
+    for (const auto& c : plan.transient.coordinates) coordinate(c, "coordinates", plan.transient.coordinates_line);
     for (const auto& p : plan.transient.probes)
-      if (!model.find_probe(p)) throw std::invalid_argument(plan.source + ": probes: model " + model.info().name + " has no probe '" + p + "'");
+      if (!model.find_probe(p))
+        throw std::invalid_argument(at(plan.transient.probes_line) + "probes: model " + model.info().name + " has no probe '" + p + "'");
   }
   if (plan.analysis == SweepAnalysis::joint_map)
-    for (const auto& c : plan.joint_map.locked) coordinate(c, "locked");
+    for (const auto& c : plan.joint_map.locked) coordinate(c, "locked", plan.joint_map.locked_line);
 }
 
 PointDesign::PointDesign(const SweepPlan& plan) : plan_(plan), size_(plan.size()) {

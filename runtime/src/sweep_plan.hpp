@@ -80,17 +80,20 @@ struct TransientSettings {
   std::vector<std::string> coordinates;  // peak and rms of |q_i|
   std::vector<std::string> probes;       // peak and rms; empty: every probe of the model
   bool all_probes = true;
+  int run_line = 0, coordinates_line = 0, probes_line = 0;  // in the sweep file; 0: not given
 };
 
 struct FrequencySettings {
   std::vector<std::string> outputs;  // response_outputs names; empty: the field's transfer functions
   std::string method = "direct";
+  int outputs_line = 0;
 };
 
 struct JointMapSettings {
   std::vector<std::string> locked = {"z8", "z9", "z10"};
   double periods = 40;
   double min_duration_s = 0.03;
+  int locked_line = 0, periods_line = 0;
 };
 
 struct StaticSettings {
@@ -98,6 +101,7 @@ struct StaticSettings {
   std::vector<std::string> removed = {"z1", "z2", "z3"};
   std::vector<std::string> locked = {"z8", "z9", "z10"};
   std::string joint = "z9";
+  int targets_line = 0;
 };
 
 struct SweepPlan {
@@ -107,6 +111,7 @@ struct SweepPlan {
   std::string model;
   int model_line = 0;
   SweepAnalysis analysis = SweepAnalysis::frequency;
+  int analysis_line = 0;
   // fixed inputs (axes override them)
   double level_db = 100, frequency_hz = 1000, load_mn = 10;
   TransientSettings transient;
@@ -124,6 +129,10 @@ struct SweepPlan {
   size_t size() const { return grid_size() * sample_count(); }
   // the names of a point's coordinates: the grid axes, then the sampled ranges
   std::vector<std::string> coordinate_names() const;
+  // "source:line: " (or "source: " when the line is not known), for messages
+  std::string at(int line) const;
+  // the lowest and highest input frequency of the points (Hz)
+  std::pair<double, double> frequency_range() const;
 };
 
 // Throws std::invalid_argument "source:line: what" on anything wrong.

@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
+#include <memory>
 #include <stdexcept>
 
 #include "calibration.hpp"
@@ -11,6 +13,7 @@
 #include "inputs.hpp"
 #include "joint_map.hpp"
 #include "linear.hpp"
+#include "run_limits.hpp"
 #include "state_set.hpp"
 #include "transient.hpp"
 
@@ -73,17 +76,19 @@ CalibrationOptions calibration_options(const StaticSettings& s) {
 std::vector<double> sweep_parameters(const SweepPlan& plan, const Dynamics& model, std::vector<std::string>* sources) {
   std::vector<double> p = model.parameter_defaults();
   if (sources) sources->assign(p.size(), "default");
-  for (const auto& [name, value] : plan.fixed_parameters) {
-    const int i = parameter_index(model, name);
-    if (i < 0) throw std::invalid_argument(plan.source + ": unknown parameter '" + name + "'");
-    p[static_cast<size_t>(i)] = value;
-    if (sources) (*sources)[static_cast<size_t>(i)] = plan.source;
-  }
-  try {
-    model.check_parameters(p);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(plan.source + ": the fixed parameters of model " + model.info().name +
-                                " are not physical: " + e.what());
+  check_against_model(plan, model);  // unknown names, with their lines
+  for (size_t k = 0; k < plan.fixed_parameters.size(); ++k) {
+    const auto& [name, value] = plan.fixed_parameters[k];
+    p[static_cast<size_t>(parameter_index(model, name))] = value;
+    if (sources) (*sources)[static_cast<size_t>(parameter_index(model, name))] = plan.source;
+    // checked as each is applied, so that the message names the line that made it unphysical
+    try {
+      model.check_parameters(p);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(plan.at(k < plan.fixed_parameter_lines.size() ? plan.fixed_parameter_lines[k] : 0) +
+                                  "parameter " + name + " = " + std::to_string(value) + ": the fixed parameters of model " +
+                                  model.info().name + " are not physical: " + e.what());
+    }
   }
   return p;
 }
@@ -91,6 +96,18 @@ std::vector<double> sweep_parameters(const SweepPlan& plan, const Dynamics& mode
 SweepEvaluator::SweepEvaluator(const SweepPlan& plan, const Dynamics& model, std::vector<double> parameters)
     : plan_(plan), model_(model), base_(std::move(parameters)), design_(plan_) {
   check_against_model(plan, model);
+  // an error of the analysis's setup, prefixed with the line of the setting it concerns
+  auto located = [&](int line, const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const std::exception& e) {
+      const std::string what = e.what();
+      if (what.rfind(plan.source + ":", 0) == 0) throw;
+      throw std::invalid_argument(plan.at(line) + what);
+    }
+  };
+  located(plan.analysis == SweepAnalysis::joint_map ? plan.joint_map.periods_line : plan.transient.run_line,
+          [&] { check_work(); });
   for (const auto& name : plan.coordinate_names()) axis_parameter_.push_back(is_sweep_input(name) ? -1 : parameter_index(model, name));
   const std::string energy = model.info().units == "SI" ? "J" : "nJ";
   auto add = [&](Column c, bool nan_ok = false) {
@@ -124,15 +141,19 @@ SweepEvaluator::SweepEvaluator(const SweepPlan& plan, const Dynamics& model, std
         if (a.name == "level")
           throw std::invalid_argument(plan.source + ":" + std::to_string(a.line) +
                                       ": axis 'level': the frequency response is per pascal; a level changes nothing");
-      for (const auto& o : chosen_outputs(model, base_, plan.frequency.outputs)) {
+      std::vector<ResponseOutput> chosen;
+      located(plan.frequency.outputs_line, [&] { chosen = chosen_outputs(model, base_, plan.frequency.outputs); });
+      for (const auto& o : chosen) {
         add({o.name + "_mag", o.unit, "magnitude per Pa: " + o.description});
         add({o.name + "_phase", "deg", "phase re the pressure: " + o.description});
       }
       break;
     }
     case SweepAnalysis::joint_map: {
-      const JointMapBurst b = joint_map_burst(model, joined(plan.joint_map.locked), plan.joint_map.periods,
-                                              plan.joint_map.min_duration_s);
+      JointMapBurst b;
+      located(plan.joint_map.locked_line, [&] {
+        b = joint_map_burst(model, joined(plan.joint_map.locked), plan.joint_map.periods, plan.joint_map.min_duration_s);
+      });
       joint_ = b.joint;
       add({"opened", "", "1 if any joint coordinate was released"});
       add({"first", "", "index (from 1) of the coordinate released first, 0: none"});
@@ -148,8 +169,11 @@ SweepEvaluator::SweepEvaluator(const SweepPlan& plan, const Dynamics& model, std
     }
     case SweepAnalysis::statics: {
       // names checked here, at the base parameters, before any work starts
-      const StaticCalibration cal(model, base_, calibration_options(plan.statics));
-      for (const auto& target : plan.statics.targets) (void)cal.measurement_row(target);
+      std::unique_ptr<StaticCalibration> cal;
+      located(plan.analysis_line, [&] { cal = std::make_unique<StaticCalibration>(model, base_, calibration_options(plan.statics)); });
+      located(plan.statics.targets_line, [&] {
+        for (const auto& target : plan.statics.targets) (void)cal->measurement_row(target);
+      });
       add({"R_" + plan.statics.joint, "mN mm", "reaction of the locked joint under the load (M_o at the rupture load)"});
       for (const auto& target : plan.statics.targets)
         add({target, "", "deflection of " + target + " under the load, joint locked (coordinate, or n1 displacement of a point)"});
@@ -164,6 +188,23 @@ SweepEvaluator::SweepEvaluator(const SweepPlan& plan, const Dynamics& model, std
       for (const auto& c : outputs_) list += (list.empty() ? "" : ", ") + c.name;
       throw std::invalid_argument(plan.source + ":" + std::to_string(plan.sampling.line) + ": sampling outputs: the " +
                                   analysis_name(plan.analysis) + " analysis has no output '" + name + "'; it has " + list);
+    }
+  }
+}
+
+void SweepEvaluator::check_work() const {
+  const double unit = seconds_per_time_unit(model_);
+  const auto [lo, hi] = plan_.frequency_range();
+  if (plan_.analysis == SweepAnalysis::transient) {
+    // at the base parameters and the highest frequency; a point whose parameters make the
+    // model stiffer is refused by simulate() itself, as a failed point
+    const double duration = plan_.transient.run_s / unit;
+    check_transient_work(estimate_transient_work(model_, base_, hi, duration, true), model_, duration, false);
+  } else if (plan_.analysis == SweepAnalysis::joint_map) {
+    // the burst of run_joint_map_cell: `periods` periods, at least min_duration
+    for (double f : {lo, hi}) {
+      const double duration = std::max(plan_.joint_map.periods / f, plan_.joint_map.min_duration_s) / unit;
+      check_transient_work(estimate_transient_work(model_, base_, f, duration, true, false), model_, duration, false);
     }
   }
 }

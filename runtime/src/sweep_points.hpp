@@ -58,6 +58,8 @@ class SweepEvaluator {
     double level_db, frequency_hz, load_mn;
   };
   void compute(const Inputs& in, const std::vector<double>& p, std::vector<double>& out) const;
+  // refuses (std::invalid_argument) a plan whose points cannot finish within the step limit
+  void check_work() const;
 
   SweepPlan plan_;  // before design_, which refers to it
   const Dynamics& model_;

@@ -1,5 +1,7 @@
 #include "sweep_run.hpp"
 
+#include "worker_pool.hpp"
+
 #include <atomic>
 #include <cstdlib>
 #include <exception>
@@ -20,13 +22,12 @@ void run_points_threaded(const SweepEvaluator& evaluator, const std::vector<size
       record(std::move(r));
     }
   };
-  const int workers = std::max(1, threads);
+  // no more threads than points: the rest would only start and stop
+  const int workers = static_cast<int>(std::min<size_t>(static_cast<size_t>(std::max(1, threads)), std::max<size_t>(1, pending.size())));
   if (workers == 1) {
     work(0);
   } else {
-    std::vector<std::thread> pool;
-    for (int w = 0; w < workers; ++w) pool.emplace_back(work, w);
-    for (auto& t : pool) t.join();
+    WorkerPool pool(workers, work, [&] { next = pending.size(); });
   }
   record.rethrow();
 }

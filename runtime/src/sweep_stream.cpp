@@ -1,5 +1,12 @@
 #include "sweep_stream.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -42,11 +49,16 @@ StreamHeader stream_header(const SweepEvaluator& e) {
 }
 
 StreamContents read_stream(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw std::runtime_error(path + ": is a directory, not a sweep stream");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path + ": cannot read the stream to resume from");
   std::ostringstream text;
   text << in.rdbuf();
-  const std::string s = text.str();
+  return parse_stream(text.str(), path);
+}
+
+StreamContents parse_stream(const std::string& s, const std::string& path) {
   StreamContents c;
   size_t pos = 0, line = 0;
   while (pos < s.size()) {
@@ -111,32 +123,87 @@ void check_same_sweep(const StreamHeader& d, const StreamHeader& e, const std::s
   if (d.coordinates != e.coordinates || d.outputs != e.outputs) refuse("the columns differ");
 }
 
-StreamWriter::StreamWriter(const std::string& path, const StreamHeader& h, bool fresh, size_t valid_bytes) : path_(path) {
-  if (!fresh) std::filesystem::resize_file(path, valid_bytes);  // drop a line cut short
-  file_ = std::fopen(path.c_str(), fresh ? "wb" : "ab");
-  if (!file_) throw std::runtime_error(path + ": cannot write the stream");
-  if (fresh) {
-    const nlohmann::json j = {{"format", stream_format}, {"sweep", h.sweep_hash}, {"model", h.model_hash},
-                              {"model_name", h.model_name}, {"points", h.points}, {"coordinates", h.coordinates},
-                              {"outputs", h.outputs}};
-    const std::string line = j.dump() + "\n";
-    if (std::fwrite(line.data(), 1, line.size(), file_) != line.size() || std::fflush(file_) != 0)
-      throw std::runtime_error(path + ": cannot write the stream");
+namespace {
+
+std::string errno_text() { return std::strerror(errno); }
+
+}  // namespace
+
+StreamWriter::StreamWriter(const std::string& path) : path_(path) {
+  // O_NOFOLLOW: a symlink planted at the stream's name is not written through
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+  if (fd_ < 0) {
+    if (errno == EISDIR) throw std::runtime_error(path + ": is a directory, not a sweep stream; remove it or choose another --out");
+    throw std::runtime_error(path + ": cannot open the stream: " + errno_text());
+  }
+  struct stat st {};
+  if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd_);
+    fd_ = -1;
+    throw std::runtime_error(path + ": not a regular file, so not a sweep stream; remove it or choose another --out");
+  }
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const bool held = errno == EWOULDBLOCK;
+    const std::string why = errno_text();
+    ::close(fd_);
+    fd_ = -1;
+    if (held)
+      throw std::runtime_error(path + ": another sweep is writing this stream (it is locked); wait for it to finish or "
+                               "give this one another --out");
+    throw std::runtime_error(path + ": cannot lock the stream: " + why);
+  }
+  char buffer[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fd_, buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const std::string why = errno_text();
+      ::close(fd_);
+      fd_ = -1;
+      throw std::runtime_error(path + ": cannot read the stream: " + why);
+    }
+    if (n == 0) break;
+    existing_.append(buffer, static_cast<size_t>(n));
   }
 }
 
 StreamWriter::~StreamWriter() {
-  if (file_) std::fclose(file_);
+  if (fd_ >= 0) ::close(fd_);  // closing releases the lock
+}
+
+void StreamWriter::write_all(const std::string& text, const char* what) {
+  size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd_, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw std::runtime_error(path_ + ": " + what + ": " + errno_text());
+    done += static_cast<size_t>(n);
+  }
+}
+
+void StreamWriter::start(const StreamHeader& h) {
+  if (::ftruncate(fd_, 0) != 0 || ::lseek(fd_, 0, SEEK_SET) < 0)
+    throw std::runtime_error(path_ + ": cannot write the stream: " + errno_text());
+  const nlohmann::json j = {{"format", stream_format}, {"sweep", h.sweep_hash}, {"model", h.model_hash},
+                            {"model_name", h.model_name}, {"points", h.points}, {"coordinates", h.coordinates},
+                            {"outputs", h.outputs}};
+  write_all(j.dump() + "\n", "cannot write the stream");
+}
+
+void StreamWriter::continue_after(size_t valid_bytes) {
+  // drop a line cut short
+  if (::ftruncate(fd_, static_cast<off_t>(valid_bytes)) != 0 || ::lseek(fd_, 0, SEEK_END) < 0)
+    throw std::runtime_error(path_ + ": cannot write the stream: " + errno_text());
 }
 
 void StreamWriter::append(const PointResult& r, const std::vector<double>& coordinates) {
   const nlohmann::json j = {{"index", r.index}, {"coordinates", numbers(coordinates)}, {"status", r.ok ? "ok" : "failed"},
                             {"error", r.error}, {"wall_seconds", r.wall_seconds}, {"rank", r.rank},
                             {"thread", r.thread}, {"outputs", numbers(r.outputs)}};
-  // invalid UTF-8 in an error message is replaced, not thrown on
-  const std::string line = j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
-  if (std::fwrite(line.data(), 1, line.size(), file_) != line.size() || std::fflush(file_) != 0)
-    throw std::runtime_error(path_ + ": cannot append to the stream (disk full?)");
+  // invalid UTF-8 in an error message is replaced, not thrown on; one write() per record,
+  // so that a kill leaves at most the last line cut short
+  write_all(j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
+            "cannot append to the stream (disk full?)");
 }
 
 }  // namespace ossicle::runtime

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "progress.hpp"
+#include "run_limits.hpp"
 #include "state_space.hpp"
 
 namespace ossicle::runtime {
@@ -61,20 +62,30 @@ Grid make_grid(double duration, double step, const std::vector<double>& breakpoi
 
 }  // namespace
 
-TransientResult simulate(const Dynamics& model, const std::vector<double>& p, const Drive& drive,
-                         const TransientOptions& o) {
-  if (!(o.duration > 0)) throw std::invalid_argument("the duration must be positive");
+void check_transient_options(const Dynamics& model, const TransientOptions& o) {
+  if (!(o.duration > 0) || !std::isfinite(o.duration)) throw std::invalid_argument("the duration must be positive");
   const double step = o.output_step > 0 ? o.output_step : o.duration / 1000;
   if (o.output_step < 0 || !(step > 0)) throw std::invalid_argument("the output step must be positive");
   if (o.duration / step > 1e8) throw std::invalid_argument("more than 1e8 output samples: choose a larger output step");
-  if (!(o.abs_tol > 0) || !(o.rel_tol > 0)) throw std::invalid_argument("tolerances must be positive");
+  check_tolerances(o.abs_tol, o.rel_tol);
   if (o.method != "dopri5" && o.method != "rosenbrock4")
     throw std::invalid_argument("unknown method '" + o.method + "'; use dopri5 or rosenbrock4");
   const int n = model.n();
   if (!o.q0.empty() && static_cast<int>(o.q0.size()) != n) throw std::invalid_argument("q0 needs " + std::to_string(n) + " values");
   if (!o.u0.empty() && static_cast<int>(o.u0.size()) != n) throw std::invalid_argument("u0 needs " + std::to_string(n) + " values");
+}
+
+TransientResult simulate(const Dynamics& model, const std::vector<double>& p, const Drive& drive,
+                         const TransientOptions& o) {
+  check_transient_options(model, o);
+  const double step = o.output_step > 0 ? o.output_step : o.duration / 1000;
+  const int n = model.n();
 
   const bool bookkeeping = o.method == "dopri5";
+  // refused before the first step when it cannot finish within the limit
+  check_transient_work(estimate_transient_work(model, p, drive.pressure ? drive.pressure->frequency_hz() : 0.0,
+                                               o.duration, bookkeeping),
+                       model, o.duration, o.progress);
   StateSpace sys(model, p.data(), drive, bookkeeping, !bookkeeping);
   std::vector<double> x0(static_cast<size_t>(sys.size()), 0.0);
   for (int i = 0; i < n; ++i) {
@@ -114,6 +125,18 @@ TransientResult simulate(const Dynamics& model, const std::vector<double>& p, co
                                                : ": the state is not finite"));
   };
 
+  // progress moves with the integrator, not only at output samples (a run whose samples
+  // are far apart would otherwise show nothing for hours): every 1024th right-hand side
+  // looks at the clock, which costs nothing beside the kernels
+  long calls = 0;
+  auto tick = [&](double t) noexcept {
+    if ((++calls & 1023) == 0) progress.update(t / o.duration);
+  };
+  auto dopri_rhs = [&](const State& xs, State& dxdt, double t) noexcept {
+    sys.rhs(xs, dxdt, t);
+    tick(t);
+  };
+
   const double dt0 = std::min(step, o.duration) / 16;
   if (bookkeeping) {
     State x = x0;
@@ -122,7 +145,7 @@ TransientResult simulate(const Dynamics& model, const std::vector<double>& p, co
       size_t k = 0;
       const auto& rec = grid.record[s];
       r.steps += static_cast<long>(odeint::integrate_times(
-          stepper, std::ref(sys), x, grid.segments[s].begin(), grid.segments[s].end(), dt0,
+          stepper, dopri_rhs, x, grid.segments[s].begin(), grid.segments[s].end(), dt0,
           [&](const State& xs, double t) {
             check(xs, t);
             if (rec[k++]) record(xs, t);
@@ -132,7 +155,10 @@ TransientResult simulate(const Dynamics& model, const std::vector<double>& p, co
     UblasState x(x0.size());
     std::copy(x0.begin(), x0.end(), x.begin());
     x[x.size() - 1] = 0.0;  // the time state
-    auto rhs = [&](const UblasState& xs, UblasState& dxdt, double t) { sys.rhs(xs, dxdt, t); };
+    auto rhs = [&](const UblasState& xs, UblasState& dxdt, double t) {
+      sys.rhs(xs, dxdt, t);
+      tick(t);
+    };
     auto jac = [&](const UblasState& xs, UblasMatrix& J, double t, UblasState& dfdt) {
       sys.jacobian(xs, J, t, dfdt);
     };
@@ -155,6 +181,22 @@ TransientResult simulate(const Dynamics& model, const std::vector<double>& p, co
   r.jacobian_evaluations = sys.jacobians();
   r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
+}
+
+double transient_samples(const TransientOptions& o) {
+  const double step = o.output_step > 0 ? o.output_step : o.duration / 1000;
+  return std::floor(o.duration / step) + 2;  // and the end, off the grid
+}
+
+double transient_columns(const Dynamics& model, const TransientOptions& o) {
+  // t, p_in, q, u, probes, T V R, and W_in D balance with the bookkeeping
+  return 2 + 2.0 * model.n() + static_cast<double>(model.probes().size()) + 3 + (o.method == "dopri5" ? 3 : 0);
+}
+
+double transient_memory(const Dynamics& model, const TransientOptions& o) {
+  const double samples = transient_samples(o);
+  const double state = 1 + 2.0 * model.n() + 2;  // t, q, u, W_in, D of TransientResult
+  return samples * state * 8 + table_bytes(samples, transient_columns(model, o));
 }
 
 Table transient_table(const Dynamics& model, const std::vector<double>& p, const Drive& drive,

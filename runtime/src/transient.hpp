@@ -36,10 +36,22 @@ struct TransientResult {
   std::string jacobian;  // "generated", "finite differences" or "" (dopri5)
 };
 
-// Throws std::invalid_argument on bad options (negative duration, zero step, ...) and
+// Throws std::invalid_argument on bad options (negative duration, zero step, tolerances
+// a double cannot honour, more than 1e8 samples, ...).
+void check_transient_options(const Dynamics& model, const TransientOptions& options);
+
+// Throws std::invalid_argument on bad options (check_transient_options), on a run whose
+// estimated steps exceed the limit (run_limits.hpp), and
 // std::runtime_error when the integration fails (a state that is not finite).
 TransientResult simulate(const Dynamics& model, const std::vector<double>& p, const Drive& drive,
                          const TransientOptions& options);
+
+// What a run will hold, for the memory check before it starts (run_limits.hpp): its
+// output samples, the columns of its table, and the bytes of the samples, the table and
+// its CSV text together.
+double transient_samples(const TransientOptions& options);
+double transient_columns(const Dynamics& model, const TransientOptions& options);
+double transient_memory(const Dynamics& model, const TransientOptions& options);
 
 // The output table: time, pressure, every coordinate and speed, the model's probes
 // (umbo, footplate, ...), energies and the energy balance.

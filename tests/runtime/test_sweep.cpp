@@ -295,7 +295,8 @@ TEST(SweepStream, ReadsBackTheDoublesAndDropsATruncatedLastLine) {
   const std::string path = (dir.path() / "s.stream.jsonl").string();
   std::vector<PointResult> computed;
   {
-    StreamWriter w(path, stream_header(e), true);
+    StreamWriter w(path);
+    w.start(stream_header(e));
     for (size_t i = 0; i < 3; ++i) computed.push_back(e.evaluate(i)), w.append(computed.back(), e.coordinates(i));
   }
   std::string text = ReadFile(path);
