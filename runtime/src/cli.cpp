@@ -1,6 +1,9 @@
 #include "cli.hpp"
 
+#include <cerrno>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 #include "option_values.hpp"
 #include "registry.hpp"
@@ -14,7 +17,14 @@ const CLI::Validator& finite_number() {
   static const CLI::Validator check(
       [](std::string& text) {
         double v = 0;
-        return ossicle::whole_finite_number(text, v) ? std::string() : "expected a finite number, got '" + text + "'";
+        if (ossicle::whole_finite_number(text, v)) return std::string();
+        // std::stod refuses a subnormal ("1e-320") as out of range: say so, not "underflow" later
+        errno = 0;
+        char* end = nullptr;
+        const double x = std::strtod(text.c_str(), &end);
+        if (!text.empty() && end == text.c_str() + text.size() && errno == ERANGE && std::abs(x) < 1)
+          return "'" + text + "' is below the smallest normal double (2.2e-308); give a larger value";
+        return "expected a finite number, got '" + text + "'";
       },
       "FINITE");
   return check;

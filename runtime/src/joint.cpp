@@ -170,6 +170,7 @@ JointResult simulate_joint(const Dynamics& model, const std::vector<double>& p, 
   };
 
   Progress progress("ossicle: joint " + model.info().name, o.progress);
+  const StepGuard guard(model, o.duration);
   const auto start = std::chrono::steady_clock::now();
   record(x, 0.0);
   size_t next_sample = 1, next_break = 0;
@@ -211,8 +212,9 @@ JointResult simulate_joint(const Dynamics& model, const std::vector<double>& p, 
     if (dt != stepper.current_time_step()) stepper.initialize(stepper.current_state(), t, dt);
     const auto [t0, t1] = stepper.do_step(std::ref(sys));
     ++r.steps;
-    // progress with the steps, not only at output samples; the clock every 1024th
-    if ((r.steps & 1023) == 0) progress.update(t1 / o.duration);
+    // progress with the steps, not only at output samples, and a run that its rate shows
+    // cannot finish within the step limit stopped (run_limits.hpp); the clock every 1024th
+    if ((r.steps & 1023) == 0) progress.update(t1 / o.duration), guard.check(r.steps, t1);
     check(stepper.current_state(), t1);
 
     // the event functions active over this step

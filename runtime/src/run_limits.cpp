@@ -140,8 +140,8 @@ void check_transient_work(const TransientWork& w, const Dynamics& model, double 
   if (w.steps > limit) {
     std::string why;
     if (w.stability_steps >= w.accuracy_steps)
-      why = eigenvalue + ", so dopri5 needs steps under 3.3/|lambda| = " + format_g(3.3 / std::abs(w.fastest)) + " " + tu +
-            " (rosenbrock4 is not stability-bound; or check the stiffness parameters)";
+      why = eigenvalue + ": dopri5's steps must stay under 3.3/|lambda| = " + format_g(3.3 / std::abs(w.fastest)) + " " +
+            tu + ", rosenbrock4's need not";
     else
       why = "a " + format_g(w.input_hz) + " Hz input needs at least 10 steps a period";
     throw std::invalid_argument("the run over " + format_g(duration) + " " + tu + " needs at least " + format_g(w.steps) +
@@ -152,6 +152,25 @@ void check_transient_work(const TransientWork& w, const Dynamics& model, double 
     std::fprintf(stderr, "ossicle: stiff: %s; dopri5 is stability-bound (at least %s steps where the input needs %s); "
                  "rosenbrock4 is not (--method rosenbrock4)\n", eigenvalue.c_str(), format_g(w.stability_steps).c_str(),
                  format_g(w.accuracy_steps).c_str());
+}
+
+StepGuard::StepGuard(const Dynamics& model, double duration)
+    : model_(model), duration_(duration), limit_(run_limits().steps), start_(std::chrono::steady_clock::now()) {}
+
+void StepGuard::check(long steps, double t) const {
+  const double s = static_cast<double>(steps);
+  const bool over = s > limit_;
+  if (!over && std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count() < 1.0) return;
+  const double projected = t > 0 ? s * duration_ / t : HUGE_VAL;
+  if (!over && !(projected > limit_)) return;
+  const std::string tu = time_unit(model_);
+  throw std::runtime_error("stopped at t = " + format_g(t) + " " + tu + " of " + format_g(duration_) + " " + tu + " after " +
+                           format_g(s) + " integrator steps (about " + format_g(t / s) + " " + tu +
+                           " each): at this rate the run needs about " + format_g(projected) +
+                           " steps, more than the limit of " + format_g(limit_) +
+                           "; the equations are stiffer than their linearization shows (a joint's sign(q), a contact?): "
+                           "shorten the run, try --method rosenbrock4, or raise the limit with OSSICLE_MAX_STEPS=" +
+                           format_g(2 * projected, 2));
 }
 
 }  // namespace ossicle::runtime

@@ -6,9 +6,11 @@
 //
 // Limits, from the environment (README "Limits"):
 //   OSSICLE_MAX_MEMORY  bytes a run may hold, e.g. 16GB (default 4GB)
-//   OSSICLE_MAX_STEPS   integrator steps a transient may take, e.g. 1e10 (default 1e8)
+//   OSSICLE_MAX_STEPS   integrator steps a transient may take, e.g. 1e9 (default 1e7: a few
+//                       minutes of dopri5 on the bundled models)
 #pragma once
 
+#include <chrono>
 #include <complex>
 #include <string>
 #include <vector>
@@ -20,7 +22,7 @@ namespace ossicle::runtime {
 
 struct RunLimits {
   double memory_bytes = 4e9;
-  double steps = 1e8;
+  double steps = 1e7;
 };
 
 // The limits in force; throws std::invalid_argument on a malformed variable.
@@ -68,5 +70,21 @@ TransientWork estimate_transient_work(const Dynamics& model, const std::vector<d
 // Throws std::invalid_argument when the estimate exceeds OSSICLE_MAX_STEPS, with the
 // estimate and what drives it; with `warn`, says on stderr when dopri5 is stability-bound.
 void check_transient_work(const TransientWork& w, const Dynamics& model, double duration, bool warn);
+
+// The same limit while a run goes: a run whose steps are far more than estimated (a
+// discontinuity, a nonlinear stiffness the linearization misses: model 3's M_o sign(q)
+// takes ~8e5 steps per ms) is stopped once, after a second, its rate of steps per model
+// time shows that it cannot finish within OSSICLE_MAX_STEPS.
+class StepGuard {
+ public:
+  StepGuard(const Dynamics& model, double duration);
+  // `steps` taken up to model time `t` (from 0); throws std::runtime_error
+  void check(long steps, double t) const;
+
+ private:
+  const Dynamics& model_;
+  double duration_, limit_;
+  std::chrono::steady_clock::time_point start_;
+};
 
 }  // namespace ossicle::runtime

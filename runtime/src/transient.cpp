@@ -60,6 +60,38 @@ Grid make_grid(double duration, double step, const std::vector<double>& breakpoi
   return g;
 }
 
+// Boost.Odeint's integrate_times for a dense-output stepper (integrate/detail/
+// integrate_times.hpp), step for step the same, with `after_step(t)` called after every
+// step: the observer alone is called only at the observation times.
+template <class Stepper, class System, class X, class Observer, class AfterStep>
+size_t integrate_times_stepwise(Stepper& st, System system, X& x, std::vector<double>::const_iterator time,
+                                std::vector<double>::const_iterator end, double dt, Observer obs, AfterStep after_step) {
+  using odeint::detail::less_eq_with_sign;
+  if (time == end) return 0;
+  const double last = *(end - 1);
+  st.initialize(x, *time, dt);
+  obs(x, *time++);
+  size_t count = 0;
+  while (time != end) {
+    while (time != end && less_eq_with_sign(*time, st.current_time(), st.current_time_step())) {
+      st.calc_state(*time, x);
+      obs(x, *time);
+      ++time;
+    }
+    if (less_eq_with_sign(st.current_time() + st.current_time_step(), last, st.current_time_step())) {
+      st.do_step(system);
+      ++count;
+      after_step(st.current_time());
+    } else if (time != end) {  // the last step, ending exactly on the end point
+      st.initialize(st.current_state(), st.current_time(), last - st.current_time());
+      st.do_step(system);
+      ++count;
+      after_step(st.current_time());
+    }
+  }
+  return count;
+}
+
 }  // namespace
 
 void check_transient_options(const Dynamics& model, const TransientOptions& o) {
@@ -125,16 +157,17 @@ TransientResult simulate(const Dynamics& model, const std::vector<double>& p, co
                                                : ": the state is not finite"));
   };
 
-  // progress moves with the integrator, not only at output samples (a run whose samples
-  // are far apart would otherwise show nothing for hours): every 1024th right-hand side
-  // looks at the clock, which costs nothing beside the kernels
-  long calls = 0;
-  auto tick = [&](double t) noexcept {
-    if ((++calls & 1023) == 0) progress.update(t / o.duration);
-  };
-  auto dopri_rhs = [&](const State& xs, State& dxdt, double t) noexcept {
-    sys.rhs(xs, dxdt, t);
-    tick(t);
+  // progress moves with the integrator's steps, not only at output samples (a run whose
+  // samples are far apart would otherwise show nothing for hours), and a run whose steps
+  // are far more than estimated (a discontinuous or nonlinear stiffness the linearization
+  // does not show) is stopped once its rate shows it cannot finish within the limit;
+  // both every 1024th step, where a look at the clock costs nothing beside the kernels
+  StepGuard guard(model, o.duration);
+  long taken = 0;
+  auto after_step = [&](double t) {
+    if ((++taken & 1023) != 0) return;
+    progress.update(t / o.duration);
+    guard.check(taken, t);
   };
 
   const double dt0 = std::min(step, o.duration) / 16;
@@ -144,21 +177,19 @@ TransientResult simulate(const Dynamics& model, const std::vector<double>& p, co
       auto stepper = odeint::make_dense_output(o.abs_tol, o.rel_tol, odeint::runge_kutta_dopri5<State>());
       size_t k = 0;
       const auto& rec = grid.record[s];
-      r.steps += static_cast<long>(odeint::integrate_times(
-          stepper, dopri_rhs, x, grid.segments[s].begin(), grid.segments[s].end(), dt0,
+      r.steps += static_cast<long>(integrate_times_stepwise(
+          stepper, std::ref(sys), x, grid.segments[s].begin(), grid.segments[s].end(), dt0,
           [&](const State& xs, double t) {
             check(xs, t);
             if (rec[k++]) record(xs, t);
-          }));
+          },
+          after_step));
     }
   } else {
     UblasState x(x0.size());
     std::copy(x0.begin(), x0.end(), x.begin());
     x[x.size() - 1] = 0.0;  // the time state
-    auto rhs = [&](const UblasState& xs, UblasState& dxdt, double t) {
-      sys.rhs(xs, dxdt, t);
-      tick(t);
-    };
+    auto rhs = [&](const UblasState& xs, UblasState& dxdt, double t) { sys.rhs(xs, dxdt, t); };
     auto jac = [&](const UblasState& xs, UblasMatrix& J, double t, UblasState& dfdt) {
       sys.jacobian(xs, J, t, dfdt);
     };
@@ -167,12 +198,13 @@ TransientResult simulate(const Dynamics& model, const std::vector<double>& p, co
       auto stepper = odeint::make_dense_output(o.abs_tol, o.rel_tol, odeint::rosenbrock4<double>());
       size_t k = 0;
       const auto& rec = grid.record[s];
-      r.steps += static_cast<long>(odeint::integrate_times(
+      r.steps += static_cast<long>(integrate_times_stepwise(
           stepper, std::make_pair(rhs, jac), x, grid.segments[s].begin(), grid.segments[s].end(), dt0,
           [&](const UblasState& xs, double t) {
             check(xs, t);
             if (rec[k++]) record(xs, t);
-          }));
+          },
+          after_step));
     }
     r.jacobian = model.has_residual_jacobian() ? "generated" : "finite differences";
   }
