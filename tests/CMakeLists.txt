@@ -108,6 +108,9 @@ ossicle_runtime_test(test_screw)
 target_link_libraries(test_screw PRIVATE ossicle_model_screw_joint ossicle_model_free_rigid_body)
 # Sweeps (issue 7): the sweep file, designs, Sobol' indices, the program end to end.
 ossicle_runtime_test(test_sweep)
+# Resource bounds: the sweep stream guarded and locked, threads, memory and step limits,
+# input files that never end, file:line in sweep errors, byte order marks.
+ossicle_runtime_test(test_resource_bounds)
 # The MPI sweep: only when the program is built with MPI; otherwise a test that ctest
 # reports as skipped, so that a missing MPI is visible, never a pass.
 # The environment is what Open MPI 4 needs in CI: running as root (the CI container),

@@ -96,7 +96,7 @@ JointResult simulate_joint(const Dynamics& model, const std::vector<double>& p, 
   // refused before the first step when it cannot finish within the limit (run_limits.hpp);
   // the stiffness is left out: locked joints take the stiffest terms out of the equations
   check_transient_work(estimate_transient_work(model, p, drive.pressure ? drive.pressure->frequency_hz() : 0.0,
-                                               o.duration, true, false),
+                                               o.duration, o.rel_tol, true, false),
                        model, o.duration, false);
 
   const StateSet& set0 = o.initial;

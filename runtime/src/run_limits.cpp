@@ -1,5 +1,6 @@
 #include "run_limits.hpp"
 
+#include <algorithm>
 #include <cfloat>
 #include <cmath>
 #include <cstdio>
@@ -16,10 +17,10 @@ namespace {
 // region reaches ~3.3 along the imaginary axis too): h |λ| beyond it and the step is
 // rejected whatever the accuracy asked for.
 constexpr double dopri5_stability_radius = 3.3;
-// Steps a period of the input needs at least: dopri5 at the default tolerance of 1e-9
-// takes about 60 a period of a pure tone on the bundled models (measured); a bound well
-// below that keeps the estimate a lower bound at looser tolerances.
-constexpr double steps_per_period = 10;
+// Steps a period of a tone needs at least: a fifth-order pair's local error on sin ωt
+// goes as (ωh)⁶, so the steps a period grow as rtol^(-1/6); dopri5 takes about 35 at
+// rtol 1e-9 and 130 at 1e-12 on model 2 (measured, 5 kHz); the bound is under half that.
+double steps_per_period(double rel_tol) { return std::max(4.0, 15 * std::pow(1e-9 / rel_tol, 1.0 / 6)); }
 
 std::string format_g(double x, int digits = 3) {
   char b[32];
@@ -110,11 +111,12 @@ void check_tolerances(double atol, double rtol, const std::string& atol_option, 
 }
 
 TransientWork estimate_transient_work(const Dynamics& model, const std::vector<double>& p, double input_hz,
-                                      double duration, bool explicit_method, bool stiffness) {
+                                      double duration, double rel_tol, bool explicit_method, bool stiffness) {
   TransientWork w;
   w.input_hz = input_hz;
+  w.steps_per_period = steps_per_period(rel_tol);
   const double per_unit = seconds_per_time_unit(model);
-  w.accuracy_steps = duration * input_hz * per_unit * steps_per_period;
+  w.accuracy_steps = duration * input_hz * per_unit * w.steps_per_period;
   if (explicit_method && stiffness) {
     try {
       const ModalAnalysis a = modal_analysis(model, linear_system(model, p));
@@ -143,7 +145,8 @@ void check_transient_work(const TransientWork& w, const Dynamics& model, double 
       why = eigenvalue + ": dopri5's steps must stay under 3.3/|lambda| = " + format_g(3.3 / std::abs(w.fastest)) + " " +
             tu + ", rosenbrock4's need not";
     else
-      why = "a " + format_g(w.input_hz) + " Hz input needs at least 10 steps a period";
+      why = "a " + format_g(w.input_hz) + " Hz input needs at least " + format_g(w.steps_per_period, 2) +
+            " steps a period at this tolerance";
     throw std::invalid_argument("the run over " + format_g(duration) + " " + tu + " needs at least " + format_g(w.steps) +
                                 " integrator steps (" + why + "), more than the limit of " + format_g(limit) +
                                 "; shorten the run, or raise the limit with OSSICLE_MAX_STEPS=" + format_g(2 * w.steps, 2));

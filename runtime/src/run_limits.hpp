@@ -55,7 +55,8 @@ void check_tolerances(double abs_tol, double rel_tol, const std::string& atol_op
 struct TransientWork {
   double steps = 0;            // a lower bound of the steps, the larger of the two below
   double stability_steps = 0;  // duration × |λ|max / 3.3 (dopri5's stability interval); 0 for rosenbrock4
-  double accuracy_steps = 0;   // duration × the input's frequency × steps a period needs at least
+  double accuracy_steps = 0;   // duration × the input's frequency × steps_per_period
+  double steps_per_period = 0;  // the least a period of a tone needs at rel_tol
   std::complex<double> fastest;  // the linearization's eigenvalue of largest |λ| (per model time unit); 0: unknown
   double input_hz = 0;
 };
@@ -65,7 +66,7 @@ struct TransientWork {
 // The stiffness comes from the linearization about the reference configuration at p;
 // a model whose linearization fails gets no stability bound.
 TransientWork estimate_transient_work(const Dynamics& model, const std::vector<double>& p, double input_hz,
-                                      double duration, bool explicit_method, bool stiffness = true);
+                                      double duration, double rel_tol, bool explicit_method, bool stiffness = true);
 
 // Throws std::invalid_argument when the estimate exceeds OSSICLE_MAX_STEPS, with the
 // estimate and what drives it; with `warn`, says on stderr when dopri5 is stability-bound.

@@ -11,6 +11,7 @@
 #include "drive.hpp"
 #include "frequency.hpp"
 #include "inputs.hpp"
+#include "joint.hpp"
 #include "joint_map.hpp"
 #include "linear.hpp"
 #include "run_limits.hpp"
@@ -199,12 +200,12 @@ void SweepEvaluator::check_work() const {
     // at the base parameters and the highest frequency; a point whose parameters make the
     // model stiffer is refused by simulate() itself, as a failed point
     const double duration = plan_.transient.run_s / unit;
-    check_transient_work(estimate_transient_work(model_, base_, hi, duration, true), model_, duration, false);
+    check_transient_work(estimate_transient_work(model_, base_, hi, duration, TransientOptions{}.rel_tol, true), model_, duration, false);
   } else if (plan_.analysis == SweepAnalysis::joint_map) {
     // the burst of run_joint_map_cell: `periods` periods, at least min_duration
     for (double f : {lo, hi}) {
       const double duration = std::max(plan_.joint_map.periods / f, plan_.joint_map.min_duration_s) / unit;
-      check_transient_work(estimate_transient_work(model_, base_, f, duration, true, false), model_, duration, false);
+      check_transient_work(estimate_transient_work(model_, base_, f, duration, JointOptions{}.rel_tol, true, false), model_, duration, false);
     }
   }
 }

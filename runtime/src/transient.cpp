@@ -116,7 +116,7 @@ TransientResult simulate(const Dynamics& model, const std::vector<double>& p, co
   const bool bookkeeping = o.method == "dopri5";
   // refused before the first step when it cannot finish within the limit
   check_transient_work(estimate_transient_work(model, p, drive.pressure ? drive.pressure->frequency_hz() : 0.0,
-                                               o.duration, bookkeeping),
+                                               o.duration, o.rel_tol, bookkeeping),
                        model, o.duration, o.progress);
   StateSpace sys(model, p.data(), drive, bookkeeping, !bookkeeping);
   std::vector<double> x0(static_cast<size_t>(sys.size()), 0.0);

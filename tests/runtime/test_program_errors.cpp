@@ -44,6 +44,18 @@ void write_inputs(const fs::path& dir) {
   write("model_bad.toml",
         "[model]\nname = \"bad\"\nunits = \"mg-mm-ms\"\n\n[[coordinates]]\nname = \"x\"\nunit = \"furlong\"\n");
   fs::create_directory(dir / "adir");
+  // hostile inputs of the resource bounds: a waveform whose first line is a sample with a
+  // typo (not a header), behind a byte order mark; a sweep of model 2
+  write("waveform_typo.csv", "\xEF\xBB\xBF" "0,0.5x\n0.1,1\n0.2,0\n");
+  write("waveform_half_header.csv", "time [ms],0\n0.1,1\n0.2,0\n");
+  write("sweep_f2.toml", "format = \"ossicle-sweep/1\"\nmodel = \"model_2\"\n[analysis]\nkind = \"frequency\"\n"
+                         "[[axes]]\nname = \"frequency\"\nvalues = [250, 1000]\n");
+  write("sweep_long.toml", "format = \"ossicle-sweep/1\"\nmodel = \"model_2\"\n[analysis]\nkind = \"transient\"\n"
+                           "signal = \"tone\"\nfor = \"1e9ms\"\n[[axes]]\nname = \"frequency\"\nvalues = [1000]\n");
+  write("sweep_periods.toml", "format = \"ossicle-sweep/1\"\nmodel = \"model_3\"\n[analysis]\nkind = \"joint_map\"\n"
+                              "periods = 1e6\n[[axes]]\nname = \"frequency\"\nvalues = [500, 4000]\n");
+  write("sweep_target.toml", "format = \"ossicle-sweep/1\"\nmodel = \"model_3\"\n[analysis]\nkind = \"static\"\n"
+                             "targets = [\"nowhere\"]\n[[axes]]\nname = \"load\"\nvalues = [1]\n");
 }
 
 const ErrorCase kCases[] = {
@@ -152,6 +164,34 @@ const ErrorCase kCases[] = {
     {"CalibrateJointNotLockedBefore",
      "calibrate model_3 --loads runtime/examples/cancura_illustrative.csv --locked-before z8 --out {out}",
      "the joint z9 must be locked before rupture"},
+    // option values a double cannot honour, said as such (not as a failure deep in the run)
+    {"SimToleranceInfinite", "sim published:model_2 --for 1ms --atol inf --out {out}", "--atol: expected a finite number, got 'inf'"},
+    {"SimToleranceSubnormal", "sim published:model_2 --for 1ms --atol 1e-320 --out {out}", "below the smallest normal double"},
+    {"SimToleranceTooSmall", "sim published:model_2 --for 1ms --atol 1e-30 --out {out}", "--atol 1e-30: an absolute tolerance below 1e-20"},
+    {"SimRelativeToleranceTooSmall", "sim published:model_2 --for 1ms --rtol 1e-17 --out {out}", "--rtol 1e-17: below 1e-15"},
+    {"JointToleranceTooSmall", "joint model_3 --locked z9 --for 1ms --atol 1e-30 --out {out}", "--atol 1e-30: an absolute tolerance"},
+    {"FreqFromInfinite", "freq published:model_2 --from inf --out {out}", "--from: expected a finite number"},
+    // runs that could never finish, refused before they start (the estimate in the message)
+    {"SimRunTooLong", "sim published:model_2 --tone 1kHz@80dB --for 1e9ms --out {out}", "the run over 1e+09 ms needs at least 1.01e+11 integrator steps"},
+    {"SimStiffParameter", "sim model_3 kj=1e15 --tone 1kHz@100dB --for 10ms --out {out}", "eigenvalue at"},
+    {"SimToneFrequencyHuge", "sim published:model_2 --tone 1e300Hz@100dB --for 10ms --out {out}", "a 1e+300 Hz input needs at least"},
+    {"SimStepRateTooHigh", "sim model_3 --tone 1000000Hz@100dB --for 50ms --out {out}", "at this rate the run needs about"},
+    {"SweepRunTooLong", "sweep {dir}/sweep_long.toml --out {out}", "sweep_long.toml:6: the run over 1e+09 ms needs at least"},
+    {"SweepPeriodsTooMany", "sweep {dir}/sweep_periods.toml --out {out}", "sweep_periods.toml:5: the run over"},
+    // memory: estimated and refused before computing
+    {"SimMemoryTooLarge", "sim published:model_2 --for 1s --dt 1e-5ms --out {out}", "of memory (1e+08 output samples"},
+    {"FreqMemoryTooLarge", "freq published:model_2 --points 10000000 --out {out}", "OSSICLE_MAX_MEMORY="},
+    {"SweepThreadsTooMany", "sweep {dir}/sweep_f2.toml --threads 100000 --out {out}", "--threads 100000: at most"},
+    {"MapThreadsTooMany", "map model_3 --threads 100000 --out {out}", "--threads 100000: at most"},
+    // input files that never end, and headers that are samples
+    {"ParameterFileIsADevice", "modes published:model_2 --params /dev/zero --out {out}", "/dev/zero: cannot read the parameter file: not a regular file"},
+    {"SimWaveformIsADevice", "sim published:model_2 --for 1ms --waveform /dev/urandom --out {out}", "not a regular file (a device)"},
+    {"SweepFileIsADevice", "sweep /dev/zero --out {out}", "/dev/zero: cannot read the sweep file: not a regular file"},
+    {"SimWaveformFirstLineTypo", "sim published:model_2 --for 1ms --waveform {dir}/waveform_typo.csv --out {out}",
+     "waveform_typo.csv:1: not a number: '0,0.5x' (a header line has no numbers in it)"},
+    {"SimWaveformHalfHeader", "sim published:model_2 --for 1ms --waveform {dir}/waveform_half_header.csv --out {out}",
+     "waveform_half_header.csv:1: not a number"},
+    {"SweepStaticTargetNamesTheFile", "sweep {dir}/sweep_target.toml --out {out}", "sweep_target.toml:5: "},
 };
 
 std::string substituted(std::string s, const std::string& key, const std::string& value) {
