@@ -152,9 +152,9 @@ void check_transient_work(const TransientWork& w, const Dynamics& model, double 
                                 "; shorten the run, or raise the limit with OSSICLE_MAX_STEPS=" + format_g(2 * w.steps, 2));
   }
   if (warn && stiff)
-    std::fprintf(stderr, "ossicle: stiff: %s; dopri5 is stability-bound (at least %s steps where the input needs %s); "
-                 "rosenbrock4 is not (--method rosenbrock4)\n", eigenvalue.c_str(), format_g(w.stability_steps).c_str(),
-                 format_g(w.accuracy_steps).c_str());
+    std::fprintf(stderr, "ossicle: stiff: %s; dopri5 is stability-bound (at least %s steps%s); rosenbrock4 is not "
+                 "(--method rosenbrock4)\n", eigenvalue.c_str(), format_g(w.stability_steps).c_str(),
+                 w.accuracy_steps > 0 ? (" where the input needs " + format_g(w.accuracy_steps)).c_str() : "");
 }
 
 StepGuard::StepGuard(const Dynamics& model, double duration)

@@ -2,7 +2,9 @@
 // CSV text it writes) and its integrator steps. A typo in a duration, a tolerance or a
 // parameter (`--for 1e9ms`, `--atol 1e-30`, `kj=1e15`) otherwise starts a run that can
 // never finish, or one that takes the machine's memory and ends in std::bad_alloc. The
-// estimates are lower bounds, so a refused run would really have exceeded the limit.
+// estimates are lower bounds for a run that moves (a model left at rest with no input
+// stays there in a few steps whatever its stiffness), so a refused run would really
+// have exceeded the limit.
 //
 // Limits, from the environment (README "Limits"):
 //   OSSICLE_MAX_MEMORY  bytes a run may hold, e.g. 16GB (default 4GB)

@@ -175,6 +175,32 @@ TEST(RunLimits, TheStiffnessOfTheLinearizationBoundsDopri5) {
   EXPECT_EQ(estimate_transient_work(*model, p, 0.0, 10.0, 1e-9, false).stability_steps, 0.0);
 }
 
+TEST(RunLimits, AStiffRunSaysSo) {
+  TempDir dir;
+  // free motion after a click: dopri5 is held to 3.3/330 ms steps by model 2's fastest
+  // eigenvalue, over 1.2 s of model time at least 1.2e5 steps
+  const Outcome r = run_program("sim model_2 --click 1Pa --for 1200ms --no-plot --out " + ShellQuoted((dir.path() / "o").string()),
+                                dir.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("ossicle: stiff: the linearization has an eigenvalue at -330/ms; dopri5 is stability-bound"),
+            std::string::npos)
+      << r.err;
+}
+
+TEST(RunLimits, ProgressMovesBetweenOutputSamples) {
+  TempDir dir;
+  // two output samples, 0 and the end, 3 s of model time apart (~2.5 s of work)
+  const Outcome r = run_program("sim model_2 --tone 1kHz@100dB --for 3000ms --dt 3000ms --no-plot --out " +
+                                    ShellQuoted((dir.path() / "o").string()),
+                                dir.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  // stderr is no terminal here: a line per tenth, some of them before the end
+  bool between = false;
+  for (int tenth = 1; tenth < 10; ++tenth)
+    between = between || r.err.find(":  " + std::to_string(10 * tenth) + "% after") != std::string::npos;
+  EXPECT_TRUE(between) << r.err;
+}
+
 // --- sweep files: every error with its line, and the work of the points --------------
 
 TEST(SweepFileLines, ModelChecksNameTheLine) {
