@@ -37,14 +37,19 @@ inline int worker_threads(int requested, const std::string& option) {
 
 class WorkerPool {
  public:
+  // how a thread is started: std::thread's constructor, or a stand-in (the tests make it fail)
+  using Starter = std::function<std::thread(std::function<void()>)>;
+
   // Starts work(0), …, work(workers − 1). When a thread cannot be started, `stop` is
   // called (it must make the running workers return soon), the started threads are
   // joined, and std::runtime_error says so.
-  WorkerPool(int workers, const std::function<void(int)>& work, const std::function<void()>& stop) {
+  WorkerPool(int workers, const std::function<void(int)>& work, const std::function<void()>& stop,
+             const Starter& start = {}) {
     threads_.reserve(static_cast<size_t>(std::max(0, workers)));
     for (int w = 0; w < workers; ++w) {
       try {
-        threads_.emplace_back(work, w);
+        if (start) threads_.push_back(start([&work, w] { work(w); }));
+        else threads_.emplace_back(work, w);
       } catch (const std::system_error& e) {
         stop();
         join();

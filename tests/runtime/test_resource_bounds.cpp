@@ -11,7 +11,10 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
+#include <system_error>
+#include <thread>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -125,6 +128,27 @@ TEST(WorkerThreads, ABoundlessThreadCountIsRefusedByName) {
                                      std::to_string(max_worker_threads()) + " --out " + ShellQuoted((dir.path() / "s").string()),
                                  dir.path());
   EXPECT_EQ(ok.status, 0) << ok.err;
+}
+
+TEST(WorkerThreads, AThreadThatCannotStartStopsAndJoinsTheOthers) {
+  std::atomic<int> finished{0};
+  std::atomic<bool> stop{false};
+  int started = 0;
+  const auto start = [&](std::function<void()> f) {
+    if (++started == 3) throw std::system_error(std::make_error_code(std::errc::resource_unavailable_try_again));
+    return std::thread(std::move(f));
+  };
+  const auto work = [&](int) {
+    while (!stop) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    ++finished;
+  };
+  try {
+    WorkerPool pool(8, work, [&] { stop = true; }, start);
+    ADD_FAILURE() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot start worker thread 3 of 8"), std::string::npos) << e.what();
+    EXPECT_EQ(finished, 2);  // both started workers stopped and were joined before the error
+  }
 }
 
 // --- limits ---------------------------------------------------------------------------
