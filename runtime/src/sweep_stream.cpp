@@ -15,6 +15,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "output.hpp"
+
 namespace ossicle::runtime {
 namespace {
 
@@ -187,7 +189,7 @@ void StreamWriter::start(const StreamHeader& h) {
   const nlohmann::json j = {{"format", stream_format}, {"sweep", h.sweep_hash}, {"model", h.model_hash},
                             {"model_name", h.model_name}, {"points", h.points}, {"coordinates", h.coordinates},
                             {"outputs", h.outputs}};
-  write_all(j.dump() + "\n", "cannot write the stream");
+  write_all(json_text(j, -1) + "\n", "cannot write the stream");
 }
 
 void StreamWriter::continue_after(size_t valid_bytes) {
@@ -200,10 +202,9 @@ void StreamWriter::append(const PointResult& r, const std::vector<double>& coord
   const nlohmann::json j = {{"index", r.index}, {"coordinates", numbers(coordinates)}, {"status", r.ok ? "ok" : "failed"},
                             {"error", r.error}, {"wall_seconds", r.wall_seconds}, {"rank", r.rank},
                             {"thread", r.thread}, {"outputs", numbers(r.outputs)}};
-  // invalid UTF-8 in an error message is replaced, not thrown on; one write() per record,
+  // invalid UTF-8 in an error message is escaped, not thrown on; one write() per record,
   // so that a kill leaves at most the last line cut short
-  write_all(j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
-            "cannot append to the stream (disk full?)");
+  write_all(json_text(j, -1) + "\n", "cannot append to the stream (disk full?)");
 }
 
 }  // namespace ossicle::runtime
