@@ -178,6 +178,7 @@ const ErrorCase kCases[] = {
     {"SimStepRateTooHigh", "sim model_3 --tone 1000000Hz@100dB --for 50ms --out {out}", "at this rate the run needs about"},
     {"SweepRunTooLong", "sweep {dir}/sweep_long.toml --out {out}", "sweep_long.toml:6: the run over 1e+09 ms needs at least"},
     {"SweepPeriodsTooMany", "sweep {dir}/sweep_periods.toml --out {out}", "sweep_periods.toml:5: the run over"},
+    {"MapPeriodsTooMany", "map model_3 --periods 1e6 --out {out}", "the run over 8e+06 ms needs at least 1.5e+07 integrator steps"},
     // memory: estimated and refused before computing
     {"SimMemoryTooLarge", "sim published:model_2 --for 1s --dt 1e-5ms --out {out}", "of memory (1e+08 output samples"},
     {"FreqMemoryTooLarge", "freq published:model_2 --points 10000000 --out {out}", "OSSICLE_MAX_MEMORY="},
