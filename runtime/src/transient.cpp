@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "progress.hpp"
+#include "run_limits.hpp"
 #include "state_space.hpp"
 
 namespace ossicle::runtime {
@@ -59,22 +60,64 @@ Grid make_grid(double duration, double step, const std::vector<double>& breakpoi
   return g;
 }
 
+// Boost.Odeint's integrate_times for a dense-output stepper (integrate/detail/
+// integrate_times.hpp), step for step the same, with `after_step(t)` called after every
+// step: the observer alone is called only at the observation times.
+template <class Stepper, class System, class X, class Observer, class AfterStep>
+size_t integrate_times_stepwise(Stepper& st, System system, X& x, std::vector<double>::const_iterator time,
+                                std::vector<double>::const_iterator end, double dt, Observer obs, AfterStep after_step) {
+  using odeint::detail::less_eq_with_sign;
+  if (time == end) return 0;
+  const double last = *(end - 1);
+  st.initialize(x, *time, dt);
+  obs(x, *time++);
+  size_t count = 0;
+  while (time != end) {
+    while (time != end && less_eq_with_sign(*time, st.current_time(), st.current_time_step())) {
+      st.calc_state(*time, x);
+      obs(x, *time);
+      ++time;
+    }
+    if (less_eq_with_sign(st.current_time() + st.current_time_step(), last, st.current_time_step())) {
+      st.do_step(system);
+      ++count;
+      after_step(st.current_time());
+    } else if (time != end) {  // the last step, ending exactly on the end point
+      st.initialize(st.current_state(), st.current_time(), last - st.current_time());
+      st.do_step(system);
+      ++count;
+      after_step(st.current_time());
+    }
+  }
+  return count;
+}
+
 }  // namespace
 
-TransientResult simulate(const Dynamics& model, const std::vector<double>& p, const Drive& drive,
-                         const TransientOptions& o) {
-  if (!(o.duration > 0)) throw std::invalid_argument("the duration must be positive");
+void check_transient_options(const Dynamics& model, const TransientOptions& o) {
+  if (!(o.duration > 0) || !std::isfinite(o.duration)) throw std::invalid_argument("the duration must be positive");
   const double step = o.output_step > 0 ? o.output_step : o.duration / 1000;
   if (o.output_step < 0 || !(step > 0)) throw std::invalid_argument("the output step must be positive");
   if (o.duration / step > 1e8) throw std::invalid_argument("more than 1e8 output samples: choose a larger output step");
-  if (!(o.abs_tol > 0) || !(o.rel_tol > 0)) throw std::invalid_argument("tolerances must be positive");
+  check_tolerances(o.abs_tol, o.rel_tol);
   if (o.method != "dopri5" && o.method != "rosenbrock4")
     throw std::invalid_argument("unknown method '" + o.method + "'; use dopri5 or rosenbrock4");
   const int n = model.n();
   if (!o.q0.empty() && static_cast<int>(o.q0.size()) != n) throw std::invalid_argument("q0 needs " + std::to_string(n) + " values");
   if (!o.u0.empty() && static_cast<int>(o.u0.size()) != n) throw std::invalid_argument("u0 needs " + std::to_string(n) + " values");
+}
+
+TransientResult simulate(const Dynamics& model, const std::vector<double>& p, const Drive& drive,
+                         const TransientOptions& o) {
+  check_transient_options(model, o);
+  const double step = o.output_step > 0 ? o.output_step : o.duration / 1000;
+  const int n = model.n();
 
   const bool bookkeeping = o.method == "dopri5";
+  // refused before the first step when it cannot finish within the limit
+  check_transient_work(estimate_transient_work(model, p, drive.pressure ? drive.pressure->frequency_hz() : 0.0,
+                                               o.duration, o.rel_tol, bookkeeping),
+                       model, o.duration, o.progress);
   StateSpace sys(model, p.data(), drive, bookkeeping, !bookkeeping);
   std::vector<double> x0(static_cast<size_t>(sys.size()), 0.0);
   for (int i = 0; i < n; ++i) {
@@ -114,6 +157,19 @@ TransientResult simulate(const Dynamics& model, const std::vector<double>& p, co
                                                : ": the state is not finite"));
   };
 
+  // progress moves with the integrator's steps, not only at output samples (a run whose
+  // samples are far apart would otherwise show nothing for hours), and a run whose steps
+  // are far more than estimated (a discontinuous or nonlinear stiffness the linearization
+  // does not show) is stopped once its rate shows it cannot finish within the limit;
+  // both every 1024th step, where a look at the clock costs nothing beside the kernels
+  StepGuard guard(model, o.duration);
+  long taken = 0;
+  auto after_step = [&](double t) {
+    if ((++taken & 1023) != 0) return;
+    progress.update(t / o.duration);
+    guard.check(taken, t);
+  };
+
   const double dt0 = std::min(step, o.duration) / 16;
   if (bookkeeping) {
     State x = x0;
@@ -121,12 +177,13 @@ TransientResult simulate(const Dynamics& model, const std::vector<double>& p, co
       auto stepper = odeint::make_dense_output(o.abs_tol, o.rel_tol, odeint::runge_kutta_dopri5<State>());
       size_t k = 0;
       const auto& rec = grid.record[s];
-      r.steps += static_cast<long>(odeint::integrate_times(
+      r.steps += static_cast<long>(integrate_times_stepwise(
           stepper, std::ref(sys), x, grid.segments[s].begin(), grid.segments[s].end(), dt0,
           [&](const State& xs, double t) {
             check(xs, t);
             if (rec[k++]) record(xs, t);
-          }));
+          },
+          after_step));
     }
   } else {
     UblasState x(x0.size());
@@ -141,12 +198,13 @@ TransientResult simulate(const Dynamics& model, const std::vector<double>& p, co
       auto stepper = odeint::make_dense_output(o.abs_tol, o.rel_tol, odeint::rosenbrock4<double>());
       size_t k = 0;
       const auto& rec = grid.record[s];
-      r.steps += static_cast<long>(odeint::integrate_times(
+      r.steps += static_cast<long>(integrate_times_stepwise(
           stepper, std::make_pair(rhs, jac), x, grid.segments[s].begin(), grid.segments[s].end(), dt0,
           [&](const UblasState& xs, double t) {
             check(xs, t);
             if (rec[k++]) record(xs, t);
-          }));
+          },
+          after_step));
     }
     r.jacobian = model.has_residual_jacobian() ? "generated" : "finite differences";
   }
@@ -155,6 +213,22 @@ TransientResult simulate(const Dynamics& model, const std::vector<double>& p, co
   r.jacobian_evaluations = sys.jacobians();
   r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
+}
+
+double transient_samples(const TransientOptions& o) {
+  const double step = o.output_step > 0 ? o.output_step : o.duration / 1000;
+  return std::floor(o.duration / step) + 2;  // and the end, off the grid
+}
+
+double transient_columns(const Dynamics& model, const TransientOptions& o) {
+  // t, p_in, q, u, probes, T V R, and W_in D balance with the bookkeeping
+  return 2 + 2.0 * model.n() + static_cast<double>(model.probes().size()) + 3 + (o.method == "dopri5" ? 3 : 0);
+}
+
+double transient_memory(const Dynamics& model, const TransientOptions& o) {
+  const double samples = transient_samples(o);
+  const double state = 1 + 2.0 * model.n() + 2;  // t, q, u, W_in, D of TransientResult
+  return samples * state * 8 + table_bytes(samples, transient_columns(model, o));
 }
 
 Table transient_table(const Dynamics& model, const std::vector<double>& p, const Drive& drive,
