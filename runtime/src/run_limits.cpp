@@ -1,6 +1,7 @@
 #include "run_limits.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cfloat>
 #include <cmath>
 #include <cstdio>
@@ -8,6 +9,7 @@
 #include <stdexcept>
 
 #include "linear.hpp"
+#include "option_values.hpp"
 #include "modes.hpp"
 
 namespace ossicle::runtime {
@@ -33,14 +35,8 @@ double limit_from(const char* name, double fallback, bool bytes) {
   if (!v || !*v) return fallback;
   const std::string text(v);
   if (bytes) return parse_bytes(text, name);
-  std::size_t used = 0;
   double x = 0;
-  try {
-    x = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size() || !std::isfinite(x) || !(x > 0))
+  if (!whole_finite_number(text, x) || !(x > 0))
     throw std::invalid_argument(std::string(name) + "='" + text + "': expected a positive number, e.g. 1e10");
   return x;
 }
@@ -55,14 +51,12 @@ RunLimits run_limits() {
 }
 
 double parse_bytes(const std::string& text, const std::string& what) {
-  std::size_t used = 0;
+  // the number, then its unit: the trailing letters ("16GB", "5e8", "500MB")
+  std::size_t used = text.size();
+  while (used > 0 && std::isalpha(static_cast<unsigned char>(text[used - 1]))) --used;
   double x = 0;
-  try {
-    x = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  std::string unit = used ? text.substr(used) : "";
+  if (!whole_finite_number(text.substr(0, used), x)) used = 0;
+  const std::string unit = used ? text.substr(used) : "";
   double scale = 0;
   if (unit.empty() || unit == "B") scale = 1;
   else if (unit == "kB" || unit == "KB") scale = 1e3;
