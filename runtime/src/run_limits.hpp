@@ -8,8 +8,9 @@
 //
 // Limits, from the environment (README "Limits"):
 //   OSSICLE_MAX_MEMORY  bytes a run may hold, e.g. 16GB (default 4GB)
-//   OSSICLE_MAX_STEPS   integrator steps a transient may take, e.g. 1e9 (default 1e7: a few
-//                       minutes of dopri5 on the bundled models)
+//   OSSICLE_MAX_STEPS   integrator steps a transient may take, e.g. 1e9 (default 1e8: about half
+//                       an hour of dopri5 on model 3, so that only runs far beyond what
+//                       anyone waits for are refused)
 #pragma once
 
 #include <chrono>
@@ -24,7 +25,7 @@ namespace ossicle::runtime {
 
 struct RunLimits {
   double memory_bytes = 4e9;
-  double steps = 1e7;
+  double steps = 1e8;
 };
 
 // The limits in force; throws std::invalid_argument on a malformed variable.

@@ -53,7 +53,7 @@ void write_inputs(const fs::path& dir) {
   write("sweep_long.toml", "format = \"ossicle-sweep/1\"\nmodel = \"model_2\"\n[analysis]\nkind = \"transient\"\n"
                            "signal = \"tone\"\nfor = \"1e9ms\"\n[[axes]]\nname = \"frequency\"\nvalues = [1000]\n");
   write("sweep_periods.toml", "format = \"ossicle-sweep/1\"\nmodel = \"model_3\"\n[analysis]\nkind = \"joint_map\"\n"
-                              "periods = 1e6\n[[axes]]\nname = \"frequency\"\nvalues = [500, 4000]\n");
+                              "periods = 1e7\n[[axes]]\nname = \"frequency\"\nvalues = [500, 4000]\n");
   write("sweep_target.toml", "format = \"ossicle-sweep/1\"\nmodel = \"model_3\"\n[analysis]\nkind = \"static\"\n"
                              "targets = [\"nowhere\"]\n[[axes]]\nname = \"load\"\nvalues = [1]\n");
 }
@@ -173,12 +173,12 @@ const ErrorCase kCases[] = {
     {"FreqFromInfinite", "freq published:model_2 --from inf --out {out}", "--from: expected a finite number"},
     // runs that could never finish, refused before they start (the estimate in the message)
     {"SimRunTooLong", "sim published:model_2 --tone 1kHz@80dB --for 1e9ms --out {out}", "the run over 1e+09 ms needs at least 1.01e+11 integrator steps"},
-    {"SimStiffParameter", "sim model_3 kj=1e15 --tone 1kHz@100dB --for 10ms --out {out}", "eigenvalue at"},
+    {"SimStiffParameter", "sim model_3 kj=1e18 --tone 1kHz@100dB --for 10ms --out {out}", "eigenvalue at"},
     {"SimToneFrequencyHuge", "sim published:model_2 --tone 1e300Hz@100dB --for 10ms --out {out}", "a 1e+300 Hz input needs at least"},
-    {"SimStepRateTooHigh", "sim model_3 --tone 1000000Hz@100dB --for 50ms --out {out}", "at this rate the run needs about"},
+    {"SimStepRateTooHigh", "sim model_3 --tone 1000000Hz@100dB --for 500ms --out {out}", "at this rate the run needs about"},
     {"SweepRunTooLong", "sweep {dir}/sweep_long.toml --out {out}", "sweep_long.toml:6: the run over 1e+09 ms needs at least"},
     {"SweepPeriodsTooMany", "sweep {dir}/sweep_periods.toml --out {out}", "sweep_periods.toml:5: the run over"},
-    {"MapPeriodsTooMany", "map model_3 --periods 1e6 --out {out}", "the run over 8e+06 ms needs at least 1.5e+07 integrator steps"},
+    {"MapPeriodsTooMany", "map model_3 --periods 1e7 --out {out}", "the run over 8e+07 ms needs at least 1.5e+08 integrator steps"},
     // memory: estimated and refused before computing
     {"SimMemoryTooLarge", "sim published:model_2 --for 1s --dt 1e-5ms --out {out}", "of memory (1e+08 output samples"},
     {"FreqMemoryTooLarge", "freq published:model_2 --points 10000000 --out {out}", "OSSICLE_MAX_MEMORY="},
