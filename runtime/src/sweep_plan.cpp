@@ -267,7 +267,7 @@ void read_analysis(const Reader& r, const toml::node& node, SweepPlan& plan) {
     if (t.contains("periods")) {
       plan.joint_map.periods = r.number(*t.get("periods"), "periods");
       plan.joint_map.periods_line = r.line(*t.get("periods"));
-      if (!(plan.joint_map.periods > 0 && plan.joint_map.periods <= 1e6)) r.fail(*t.get("periods"), "periods must be positive (at most 1e6)");
+      if (!(plan.joint_map.periods > 0 && plan.joint_map.periods <= 1e9)) r.fail(*t.get("periods"), "periods must be positive (at most 1e9; the work estimate bounds the rest)");
     }
     if (t.contains("min_duration")) plan.joint_map.min_duration_s = r.time_s(*t.get("min_duration"), "min_duration");
   } else if (kind == "static") {
