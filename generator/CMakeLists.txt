@@ -2,13 +2,16 @@
 configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.hpp @ONLY)
 
 add_library(ossicle_generator STATIC
-  chain.cpp constraints.cpp default_check.cpp derivation.cpp emit.cpp equations.cpp evaluator.cpp expression_limits.cpp
+  chain.cpp constraints.cpp content_hash.cpp default_check.cpp derivation.cpp emit.cpp equations.cpp evaluator.cpp expression_limits.cpp
   kinematics.cpp model.cpp model_file.cpp program.cpp system.cpp units.cpp user_text.cpp
   write_files.cpp)
 target_include_directories(ossicle_generator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                     ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(ossicle_generator PUBLIC PkgConfig::GINAC Eigen3::Eigen Boost::headers
                                                tomlplusplus::tomlplusplus)
+# content_hash: SHA-1 through OpenSSL's EVP interface (libssl-dev)
+find_package(OpenSSL REQUIRED)
+target_link_libraries(ossicle_generator PRIVATE OpenSSL::Crypto)
 ossicle_warnings(ossicle_generator)
 # compiled into each executable that links the library (see the file for why)
 target_sources(ossicle_generator INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/sanitizer_defaults.cpp)

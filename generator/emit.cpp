@@ -1,6 +1,5 @@
 #include "emit.hpp"
 
-#include <boost/uuid/detail/sha1.hpp>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -11,6 +10,7 @@
 #include <unordered_set>
 #include <utility>
 
+#include "content_hash.hpp"
 #include "errors.hpp"
 #include "evaluator.hpp"
 #include "user_text.hpp"
@@ -18,16 +18,6 @@
 namespace ossicle {
 
 using GiNaC::ex;
-
-std::string content_hash(const std::string& text) {
-  boost::uuids::detail::sha1 sha;
-  sha.process_bytes(text.data(), text.size());
-  boost::uuids::detail::sha1::digest_type digest;
-  sha.get_digest(digest);
-  std::ostringstream s;
-  for (unsigned w : digest) s << std::hex << std::setw(8) << std::setfill('0') << w;
-  return s.str();
-}
 
 namespace {
 

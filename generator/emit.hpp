@@ -36,8 +36,6 @@ struct EmittedModel {
 
 EmittedModel emit_model(Derivation& d, const Linearization& lin, const EmitOptions& options);
 
-// SHA-1 of a text, as 40 hex digits.
-std::string content_hash(const std::string& text);
 
 // The linear equations at the default parameters in the thesis's notation (§4.3):
 // "Mq4 = 75.702u4t − …" and "Fq4 = −(…)".

@@ -22,6 +22,7 @@
 #include "chain.hpp"
 #include "chain_3.hpp"
 #include "derivation.hpp"
+#include "content_hash.hpp"
 #include "emit.hpp"
 #include "evaluator.hpp"
 #include "model_file.hpp"

@@ -21,7 +21,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "emit.hpp"  // content_hash: the project's SHA-1
+#include "content_hash.hpp"
 
 namespace ossicle::runtime {
 namespace fs = std::filesystem;

@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <toml++/toml.h>
 
-#include "emit.hpp"  // content_hash
+#include "content_hash.hpp"
 
 namespace ossicle::runtime {
 namespace {

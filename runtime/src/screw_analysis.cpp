@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "emit.hpp"
+#include "content_hash.hpp"
 #include "model_file.hpp"
 
 namespace ossicle::runtime {

@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <toml++/toml.h>
 
-#include "emit.hpp"
+#include "content_hash.hpp"
 #include "inputs.hpp"
 #include "sampling.hpp"
 #include "text_file.hpp"

@@ -10,9 +10,10 @@
 #include <vector>
 
 #include "compiled.hpp"
+#include "content_hash.hpp"
 #include "model_cache.hpp"
 #include "derivation.hpp"
-#include "emit.hpp"
+#include "emit.hpp"  // emit_model
 #include "errors.hpp"
 #include "model_file.hpp"
 #include "text_file.hpp"
