@@ -11,9 +11,8 @@
 #include <string>
 
 #include "chain.hpp"
-#include "derivation.hpp"
-#include "emit.hpp"
 #include "errors.hpp"
+#include "generate.hpp"
 #include "model_file.hpp"
 #include "option_values.hpp"
 #include "user_text.hpp"
@@ -48,8 +47,8 @@ double since(std::chrono::steady_clock::time_point t0) {
 int main(int argc, char** argv) {
   using namespace ossicle;
   std::string model_path, out_dir, source_name;
-  int chain = 0, states = 20;
-  double tolerance = 1e-10;
+  int chain = 0, states = default_check_states;
+  double tolerance = default_check_tolerance;
   bool symbolic = true, print = false, quiet = false;
   Restriction restriction;
   for (int i = 1; i < argc; ++i) {
@@ -109,45 +108,45 @@ int main(int argc, char** argv) {
     usage(std::cerr);
     return 2;
   }
+  // What was derived, as far as it went (printed before a failed check's error too).
+  auto print_report = [&](const GeneratedModel& g) {
+    if (quiet) return;
+    std::cout << "model " << g.name << ": " << g.coordinates << " coordinates, " << g.bodies
+              << " bodies, " << g.particles << " particles\n";
+    for (const auto& r : g.eliminated) std::cout << "  eliminated " << r << "\n";
+    for (const auto& [name, v] : g.locked) std::cout << "  locked " << name << " = " << v << "\n";
+    for (const auto& [name, v] : g.substituted)
+      std::cout << "  substituted " << name << " = " << v << "\n";
+    std::cout << "  derived: kinematics " << g.timings.kinematics_s << " s, Kane "
+              << g.timings.kane_s << " s, Lagrange " << g.timings.lagrange_s << " s ("
+              << g.intermediates << " intermediate quantities)\n"
+              << "  Kane vs Lagrange at " << g.check.states << " random states: mass matrix "
+              << g.check.max_relative_mass << ", forcing " << g.check.max_relative_forcing
+              << " (relative); symbolic: " << g.check.symbolic << "\n";
+  };
   try {
     const auto t0 = std::chrono::steady_clock::now();
     const ModelDef def = chain ? make_chain(chain) : read_model_file(model_path);
-    const System sys(def, restriction);
-    Derivation d(sys);
-    const auto t1 = std::chrono::steady_clock::now();
-    const CrossCheck check = cross_check(d, states, 20261214u, symbolic);
-    const double check_s = since(t1);
-    if (!quiet) {
-      std::cout << "model " << sys.name() << ": " << d.size() << " coordinates, "
-                << sys.bodies.size() << " bodies, " << sys.particles.size() << " particles\n";
-      for (const auto& r : d.elimination().report) std::cout << "  eliminated " << r << "\n";
-      for (const auto& [name, v] : sys.locked) std::cout << "  locked " << name << " = " << v << "\n";
-      for (const auto& [name, v] : sys.substituted)
-        std::cout << "  substituted " << name << " = " << v << "\n";
-      std::cout << "  derived: kinematics " << d.timings().kinematics_s << " s, Kane "
-                << d.timings().kane_s << " s, Lagrange " << d.timings().lagrange_s << " s ("
-                << d.program().size() << " intermediate quantities)\n"
-                << "  Kane vs Lagrange at " << check.states << " random states: mass matrix "
-                << check.max_relative_mass << ", forcing " << check.max_relative_forcing
-                << " (relative); symbolic: " << check.symbolic << "\n";
-    }
-    if (!check.passed(tolerance)) {
-      std::cerr << def.source_file << ": Kane's and Lagrange's equations disagree (mass matrix "
-                << check.max_relative_mass << ", forcing " << check.max_relative_forcing
-                << ", symbolic " << check.symbolic << "; tolerance " << tolerance
-                << "); nothing written\n";
-      return 1;
-    }
-    const auto t2 = std::chrono::steady_clock::now();
-    const Linearization lin = linearize(d);
-    EmitOptions options;
+    GenerateOptions options;
+    options.restriction = restriction;
+    options.states = states;
+    options.tolerance = tolerance;
+    options.symbolic = symbolic;
     options.generator_version = OSSICLE_VERSION;
     options.source_name = source_name.empty() ? (chain ? "make_chain(" + std::to_string(chain) + ")" : model_path) : source_name;
-    const EmittedModel emitted = emit_model(d, lin, options);
-    const double emit_s = since(t2);
+    GeneratedModel generated;
+    try {
+      generated = generate(def, options);
+    } catch (const CrossCheckFailed& e) {
+      print_report(e.report());
+      std::cerr << e.what() << "; nothing written\n";
+      return 1;
+    }
+    print_report(generated);
+    const EmittedModel& emitted = generated.emitted;
     if (!quiet) {
-      std::cout << "  cross-check " << check_s << " s, linearize and emit " << emit_s
-                << " s, total " << since(t0) << " s\n";
+      std::cout << "  cross-check " << generated.check_s << " s, linearize and emit "
+                << generated.emit_s << " s, total " << since(t0) << " s\n";
       for (const KernelStats& s : emitted.stats)
         if (s.name == "mass_matrix" || s.name == "forcing")
           std::cout << "  " << s.name << ": " << s.operations() << " operations ("
@@ -156,7 +155,7 @@ int main(int argc, char** argv) {
     }
     if (print) std::cout << "\n" << emitted.equations;
     if (!out_dir.empty()) {
-      const std::string base = out_dir + "/" + sys.name();
+      const std::string base = out_dir + "/" + generated.name;
       const int changed = update_files({{base + ".hpp", emitted.header},
                                         {base + ".cpp", emitted.source},
                                         {base + ".eqs.txt", emitted.equations}});

@@ -35,6 +35,7 @@ ossicle_test(test_emitted_text ${CMAKE_DL_LIBS})
 target_include_directories(test_emitted_text PRIVATE ${PROJECT_SOURCE_DIR}/runtime/include)
 target_compile_definitions(test_emitted_text PRIVATE OSSICLE_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
 ossicle_test(test_program)
+ossicle_test(test_generate)
 ossicle_test(test_content_hash)
 # The drift test re-derives every bundled model: only where they are regenerated (in the
 # sanitizer build, OSSICLE_REGENERATE=OFF, the committed kernels are compiled as they are).

@@ -11,10 +11,9 @@
 
 #include "compiled.hpp"
 #include "content_hash.hpp"
-#include "model_cache.hpp"
-#include "derivation.hpp"
-#include "emit.hpp"  // emit_model
 #include "errors.hpp"
+#include "generate.hpp"
+#include "model_cache.hpp"
 #include "model_file.hpp"
 #include "text_file.hpp"
 #include "version.hpp"
@@ -40,42 +39,34 @@ std::string compiler() {
 const char* const flags = "-std=c++17 -O2 -fPIC -shared";
 const std::vector<std::string> flag_words = {"-std=c++17", "-O2", "-fPIC", "-shared"};
 
-// Generates the model from `text` (the same steps as ossicle-generate, the Kane =
+// Generates the model from `text` as ossicle-generate does (generate(), the Kane =
 // Lagrange check included), compiles it in the cache's key directory and stores it.
 CachedModel build(const std::string& path, const std::string& text, const ModelCache& cache,
                   const OpenOptions& options) {
-  ModelDef def;
-  std::unique_ptr<System> system;
+  GenerateOptions go;
+  go.generator_version = OSSICLE_VERSION;
+  go.source_name = fs::path(path).filename().string();
+  GeneratedModel generated;
   try {
-    def = parse_model_text(text, path);
-    system = std::make_unique<System>(def);
+    generated = generate(parse_model_text(text, path), go);
   } catch (const ModelError& e) {
     throw std::invalid_argument(e.what());
   }
-  const System& sys = *system;
-  Derivation d(sys);
-  const CrossCheck check = cross_check(d, 20, 20261214u, true);
-  if (!check.passed(1e-10))
-    throw std::runtime_error(path + ": Kane's and Lagrange's equations disagree (mass matrix " +
-                             std::to_string(check.max_relative_mass) + ", forcing " +
-                             std::to_string(check.max_relative_forcing) + ")");
-  EmitOptions eo;
-  eo.generator_version = OSSICLE_VERSION;
-  eo.source_name = fs::path(path).filename().string();
-  const EmittedModel emitted = emit_model(d, linearize(d), eo);
+  const EmittedModel& emitted = generated.emitted;
+  const std::string& name = generated.name;
   const fs::path& dir = cache.dir();
   cache.make_directory("ossicle");
   cache.write("ossicle/model_abi.h", model_abi_header_text);
-  cache.write(sys.name() + ".hpp", emitted.header);
-  cache.write(sys.name() + ".cpp", emitted.source);
-  cache.write(sys.name() + ".eqs.txt", emitted.equations);
+  cache.write(name + ".hpp", emitted.header);
+  cache.write(name + ".cpp", emitted.source);
+  cache.write(name + ".eqs.txt", emitted.equations);
   if (!options.quiet)
-    std::fprintf(stderr, "ossicle: compiling model %s (%s); cached in %s\n", sys.name().c_str(),
+    std::fprintf(stderr, "ossicle: compiling model %s (%s); cached in %s\n", name.c_str(),
                  path.c_str(), dir.c_str());
-  const std::string source = (dir / (sys.name() + ".cpp")).string();
+  const std::string source = (dir / (name + ".cpp")).string();
   std::vector<std::string> arguments = flag_words;
   arguments.insert(arguments.end(), {"-I" + dir.string(), source});
-  CachedModel model{cache.compile(compiler(), arguments, source), sys.name()};
+  CachedModel model{cache.compile(compiler(), arguments, source), name};
   cache.store(model);
   return model;
 }
