@@ -24,7 +24,6 @@ namespace ossicle::runtime::cli {
 namespace {
 
 using screw::Vec3;
-constexpr double pi = 3.14159265358979323846;
 constexpr double deg = 180 / pi;
 
 struct Units {

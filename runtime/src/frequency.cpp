@@ -8,10 +8,11 @@
 #include <stdexcept>
 #include <vector>
 
+#include "numbers.hpp"
+
 namespace ossicle::runtime {
 namespace {
 
-constexpr double pi = 3.14159265358979323846;
 using cd = std::complex<double>;
 
 Eigen::VectorXd drive_column(const LinearSystem& sys, const Drive& drive) {

@@ -6,12 +6,12 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "numbers.hpp"
 #include "text_file.hpp"
 
 namespace ossicle::runtime {
 namespace {
 
-constexpr double pi = 3.14159265358979323846;
 constexpr double reference_pressure = 20e-6;  // Pa, thesis section 2.2
 
 // "12.5kHz" → (12.5, "kHz"); the number must be complete and finite.

@@ -5,13 +5,13 @@
 #include <complex>
 
 #include "linear.hpp"
+#include "numbers.hpp"
 
 namespace ossicle::runtime {
 
 LinearityReport measure_linearity(const Dynamics& model, const std::vector<double>& p,
                                   const Drive& drive, const std::vector<double>& f_hz,
                                   double amplitude_pa, int samples) {
-  constexpr double pi = 3.14159265358979323846;
   using cd = std::complex<double>;
   const int n = model.n();
   const LinearSystem sys = linear_system(model, p);

@@ -7,11 +7,10 @@
 #include <limits>
 
 #include "drive.hpp"
+#include "numbers.hpp"
 
 namespace ossicle::runtime {
 namespace {
-
-constexpr double pi = 3.14159265358979323846;
 
 std::string label_for(const Dynamics& model, int i) {
   const auto& d = model.coordinate_descriptions();

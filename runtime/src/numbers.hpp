@@ -1,5 +1,6 @@
-// Strict parsing of numbers as typed by a user: the whole text must be the number (no
-// trailing characters, no silent truncation of "1e-3x" to 1e-3).
+// The runtime's one mathematical constant, and strict parsing of numbers as typed by a
+// user: the whole text must be the number (no trailing characters, no silent truncation
+// of "1e-3x" to 1e-3).
 #pragma once
 
 #include <cmath>
@@ -10,6 +11,9 @@
 #include <vector>
 
 namespace ossicle::runtime {
+
+// π to double precision (the closest double, as M_PI, which is not standard C++).
+constexpr double pi = 3.14159265358979323846;
 
 // "inf" is accepted (an unbounded threshold); throws std::invalid_argument naming `what`.
 // Any other non-finite text is refused: std::stod reads "nan", "-inf" and "INFINITY", and

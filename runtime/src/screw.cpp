@@ -7,11 +7,9 @@
 #include <algorithm>
 #include <cmath>
 
-namespace ossicle::runtime::screw {
-namespace {
-constexpr double pi = 3.14159265358979323846;
-}
+#include "numbers.hpp"
 
+namespace ossicle::runtime::screw {
 Screw transported(const Screw& s, const Vec3& q) {
   Screw t;
   t.resultant = s.resultant;

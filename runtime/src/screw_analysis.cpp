@@ -11,6 +11,7 @@
 
 #include "content_hash.hpp"
 #include "model_file.hpp"
+#include "numbers.hpp"
 
 namespace ossicle::runtime {
 namespace {
@@ -18,7 +19,6 @@ namespace {
 using screw::Vec3;
 using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using Matrix3r = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
-constexpr double pi = 3.14159265358979323846;
 
 std::string listing(const char* const* names, int count) {
   std::string s;

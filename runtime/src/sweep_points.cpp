@@ -14,6 +14,7 @@
 #include "joint.hpp"
 #include "joint_map.hpp"
 #include "linear.hpp"
+#include "numbers.hpp"
 #include "run_limits.hpp"
 #include "state_set.hpp"
 #include "transient.hpp"
@@ -315,7 +316,6 @@ void SweepEvaluator::compute(const Inputs& in, const std::vector<double>& p, std
       const LinearSystem sys = linear_system(model, p);
       const FrequencyResponse fr = frequency_response(model, sys, drive, chosen_outputs(model, p, plan_.frequency.outputs),
                                                       {in.frequency_hz}, plan_.frequency.method);
-      constexpr double pi = 3.14159265358979323846;
       for (Eigen::Index o = 0; o < fr.H.rows(); ++o) {
         out[k++] = std::abs(fr.H(o, 0));
         out[k++] = std::arg(fr.H(o, 0)) * 180 / pi;

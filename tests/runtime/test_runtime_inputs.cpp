@@ -74,6 +74,12 @@ TEST(Inputs, WaveformFilesAreReadStrictly) {
 }
 
 // Regressions of the input fuzzers (tests/fuzz/) and the range limits beside them.
+// The one pi every analysis uses (numbers.hpp) is the double closest to pi.
+TEST(Numbers, PiIsTheClosestDouble) {
+  EXPECT_EQ(pi, std::acos(-1.0));
+  EXPECT_EQ(pi, std::atan2(0.0, -1.0));
+}
+
 TEST(Inputs, NonFiniteNumbersAndQuantitiesAreRefused) {
   EXPECT_EQ(parse_number("inf", "x"), std::numeric_limits<double>::infinity());  // documented
   for (const char* text : {"nan", "-inf", "INFINITY", "-nan", "1e999"}) {  // nan: fuzz-found
