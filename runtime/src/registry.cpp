@@ -66,7 +66,7 @@ std::unique_ptr<Dynamics> open_model(const std::string& spec, const OpenOptions&
   if (fs::exists(spec) && fs::is_regular_file(spec)) {
     if (PublishedDynamics::looks_like_published(spec))
       return std::make_unique<PublishedDynamics>(spec, options.as_printed);
-    return load_user_model(spec, options);
+    return load_user_model(spec, options).dynamics;
   }
   throw std::invalid_argument("unknown model '" + spec + "' (neither a built-in model nor a file); " +
                               available());

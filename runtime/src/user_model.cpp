@@ -26,8 +26,6 @@ namespace ossicle::runtime {
 namespace fs = std::filesystem;
 namespace {
 
-std::string last_action;
-
 std::string read_text(const std::string& path) { return read_text_file(path, "model file"); }
 
 std::string compiler() {
@@ -73,9 +71,7 @@ CachedModel build(const std::string& path, const std::string& text, const ModelC
 
 }  // namespace
 
-const std::string& last_user_model_action() { return last_action; }
-
-std::unique_ptr<Dynamics> load_user_model(const std::string& path, const OpenOptions& options) {
+UserModel load_user_model(const std::string& path, const OpenOptions& options) {
   // Read once: the key and the model come from the same bytes, so a file edited while
   // this runs is never cached under the key of its other version.
   const std::string text = read_text(path);
@@ -87,7 +83,7 @@ std::unique_ptr<Dynamics> load_user_model(const std::string& path, const OpenOpt
   const ModelCache cache(options.cache_dir.empty() ? default_cache_directory() : options.cache_dir,
                          key, options.quiet);
   std::optional<CachedModel> model = cache.find();
-  last_action = model ? "cached" : "compiled";
+  const bool compiled = !model;
   if (!model) {
     try {
       model = build(path, text, cache, options);
@@ -101,7 +97,7 @@ std::unique_ptr<Dynamics> load_user_model(const std::string& path, const OpenOpt
   using Entry = const ossicle_model* (*)();
   auto entry = reinterpret_cast<Entry>(::dlsym(keep.get(), ("ossicle_model_" + model->name).c_str()));
   if (!entry) throw std::runtime_error(library + ": no symbol ossicle_model_" + model->name);
-  return std::make_unique<CompiledDynamics>(entry(), "user", path, keep);
+  return {std::make_unique<CompiledDynamics>(entry(), "user", path, keep), compiled};
 }
 
 }  // namespace ossicle::runtime

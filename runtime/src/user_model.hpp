@@ -14,16 +14,19 @@
 
 namespace ossicle::runtime {
 
+// A loaded user model, and whether this load compiled it or found it in the cache.
+struct UserModel {
+  std::unique_ptr<Dynamics> dynamics;
+  bool compiled = false;  // false: loaded from the cache
+};
+
 // Throws std::invalid_argument for a bad model file ("file:line: ..."), and
 // std::runtime_error with the compiler's message and the generated file's path when
 // compilation fails.
-std::unique_ptr<Dynamics> load_user_model(const std::string& path, const OpenOptions& options);
+UserModel load_user_model(const std::string& path, const OpenOptions& options);
 
 // The text of runtime/include/ossicle/model_abi.h, embedded at build time so that a
 // model can be compiled wherever the program is installed.
 extern const char* const model_abi_header_text;
-
-// What the last load_user_model did: "compiled" or "cached" (for tests and messages).
-const std::string& last_user_model_action();
 
 }  // namespace ossicle::runtime

@@ -136,11 +136,12 @@ TEST(UserModels, AreCompiledOnceAndThenLoadedFromTheCache) {
   o.cache_dir = (dir.path() / "cache").string();
   o.quiet = true;
   const std::string file = source("tests/models/two_mass_chain.toml");
-  auto first = ossicle::runtime::open_model(file, o);
-  EXPECT_EQ(ossicle::runtime::last_user_model_action(), "compiled");
-  auto second = ossicle::runtime::open_model(file, o);
-  EXPECT_EQ(ossicle::runtime::last_user_model_action(), "cached");
-  EXPECT_EQ(first->info().kind, "user");
+  auto first = ossicle::runtime::load_user_model(file, o);
+  EXPECT_TRUE(first.compiled);
+  auto loaded = ossicle::runtime::load_user_model(file, o);
+  EXPECT_FALSE(loaded.compiled);
+  const auto& second = loaded.dynamics;
+  EXPECT_EQ(first.dynamics->info().kind, "user");
   EXPECT_EQ(second->n(), 2);
   std::vector<double> M(4), C(4), K(4), B(2), q(2, 0.0);
   const auto p = second->parameter_defaults();
@@ -150,8 +151,7 @@ TEST(UserModels, AreCompiledOnceAndThenLoadedFromTheCache) {
   // an edited file is a different model: compiled again
   const std::string edited = (dir.path() / "edited.toml").string();
   std::ofstream(edited) << ReadFile(file) << "\n# an edit\n";
-  ossicle::runtime::open_model(edited, o);
-  EXPECT_EQ(ossicle::runtime::last_user_model_action(), "compiled");
+  EXPECT_TRUE(ossicle::runtime::load_user_model(edited, o).compiled);
 }
 
 TEST(UserModels, ACompileFailureShowsTheCompilerAndTheGeneratedFile) {
