@@ -230,8 +230,8 @@ Fitter::Fitter(const ModelDef& def, const PublishedTable& table, const FitOption
     if (!used.count(m))
       notes_.push_back("model coordinate " + model_names[m] +
                        " is not in the table: its rows and columns are not compared");
-  for (const std::string& q : table.joint_rows)
-    notes_.push_back("joint terms of row " + q +
+  for (const PublishedJoint& j : table.joints)
+    notes_.push_back("joint terms of row " + j.q +
                      " are kept out of K: the model's K must not hold them (--set the "
                      "model's joint parameters to 0 for the fit)");
 

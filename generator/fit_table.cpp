@@ -101,6 +101,12 @@ void read_coordinates(const Reader& r, const toml::table& doc, PublishedTable& t
     pc.line = line;
     pc.q = r.string_of(*c, "q", "[[coordinate]]", line);
     pc.letter = r.string_of(*c, "letter", "[[coordinate]] '" + pc.q + "'", line);
+    r.string_of(*c, "z", "[[coordinate]] '" + pc.q + "'", line, false);
+    pc.kind = r.string_of(*c, "kind", "[[coordinate]] '" + pc.q + "'", line, false);
+    if (!pc.kind.empty() && pc.kind != "translation" && pc.kind != "rotation")
+      r.fail(line_of(*c->get("kind"), line), "kind of coordinate '" + pc.q + "' is '" + pc.kind +
+                                                 "'; expected \"translation\" or \"rotation\"");
+    pc.what = r.string_of(*c, "what", "[[coordinate]] '" + pc.q + "'", line, false);
     if (pc.q.size() < 2 || pc.q[0] != 'q' ||
         pc.q.find_first_not_of("0123456789", 1) != std::string::npos)
       r.fail(line, "coordinate name '" + pc.q + "'; expected q<index>, e.g. q4");
@@ -199,6 +205,73 @@ void read_matrix(const Reader& r, const toml::table& doc, int matrix, PublishedT
   }
 }
 
+// [model]: what the table is; only its id, name and section are used, the rest is read
+// for its type so that a misspelt key is an error, not ignored.
+void read_model(const Reader& r, const toml::table& doc, PublishedTable& t) {
+  const toml::node* node = doc.get("model");
+  if (!node) return;
+  const toml::table* m = node->as_table();
+  const int line = line_of(*node, 1);
+  if (!m) r.fail(line, std::string("'model' must be a table ([model]); got ") + type_name(*node));
+  r.check_keys(*m, {"id", "name", "thesis_section", "paper", "source", "notes", "units"},
+               "in [model]", line);
+  t.id = r.string_of(*m, "id", "[model]", line, false);
+  t.name = r.string_of(*m, "name", "[model]", line, false);
+  t.thesis_section = r.string_of(*m, "thesis_section", "[model]", line, false);
+  for (const char* key : {"paper", "source", "notes", "units"}) r.string_of(*m, key, "[model]", line, false);
+}
+
+void read_joints(const Reader& r, const toml::table& doc, PublishedTable& t) {
+  const toml::node* joint = doc.get("joint");
+  if (!joint) return;
+  const toml::table* rows = joint->as_table();
+  if (!rows)
+    r.fail(line_of(*joint, 1),
+           std::string("'joint' must be a table of rows; got ") + type_name(*joint));
+  for (auto&& [key, value] : *rows) {
+    PublishedJoint j;
+    j.q = std::string(key.str());
+    j.line = line_of(value, line_of(*joint, 1));
+    if (t.index_of(j.q) < 0)
+      r.fail(j.line, "row [joint." + j.q + "] is not a coordinate of the table; expected one of " +
+                         coordinate_list(t));
+    const toml::table* row = value.as_table();
+    if (!row) r.fail(j.line, "[joint." + j.q + "] must be a table; got " + type_name(value));
+    const std::string place = "in [joint." + j.q + "]";
+    r.check_keys(*row, {"printed", "rupture_moment", "rupture_moment_printed", "stiffness", "stiffness_printed"},
+                 place, j.line);
+    for (const char* text_key : {"printed", "rupture_moment_printed", "stiffness_printed"})
+      r.string_of(*row, text_key, "[joint." + j.q + "]", j.line, false);
+    if (const toml::node* v = row->get("rupture_moment")) {
+      j.has_rupture_moment = true;
+      j.rupture_moment = r.number_of(*v, "rupture_moment", place, j.line);
+    }
+    if (const toml::node* v = row->get("stiffness")) {
+      j.has_stiffness = true;
+      j.stiffness = r.number_of(*v, "stiffness", place, j.line);
+    }
+    t.joints.push_back(j);
+  }
+}
+
+// [[typo]]: typographical problems of the print that change no number; read only to be
+// checked.
+void read_typos(const Reader& r, const toml::table& doc) {
+  const toml::node* node = doc.get("typo");
+  if (!node) return;
+  const toml::array* list = node->as_array();
+  if (!list)
+    r.fail(line_of(*node, 1), std::string("'typo' must be an array of tables ([[typo]]); got ") +
+                                  type_name(*node));
+  for (const toml::node& item : *list) {
+    const int line = line_of(item, line_of(*node, 1));
+    const toml::table* typo = item.as_table();
+    if (!typo) r.fail(line, std::string("a [[typo]] entry must be a table; got ") + type_name(item));
+    r.check_keys(*typo, {"row", "printed", "reading", "note"}, "in [[typo]]", line);
+    for (const char* key : {"row", "printed", "reading", "note"}) r.string_of(*typo, key, "[[typo]]", line, false);
+  }
+}
+
 }  // namespace
 
 const char* matrix_name(int matrix) {
@@ -256,26 +329,11 @@ PublishedTable parse_published_table(const std::string& text, const std::string&
     r.fail(line_of(*schema, 1), std::string("schema is '") + got + "'; expected '" + kSchema + "'");
   r.check_keys(doc, {"schema", "model", "coordinate", "M", "C", "K", "joint", "typo"},
                "at the top level of a published table", 1);
-  if (const toml::node* model = doc.get("model"))
-    if (const toml::table* m = model->as_table())
-      if (const toml::node* id = m->get("id"))
-        if (id->is_string()) t.id = id->as_string()->get();
+  read_model(r, doc, t);
   read_coordinates(r, doc, t);
   for (int m = 0; m < 3; ++m) read_matrix(r, doc, m, t);
-  if (const toml::node* joint = doc.get("joint")) {
-    const toml::table* rows = joint->as_table();
-    if (!rows)
-      r.fail(line_of(*joint, 1),
-             std::string("'joint' must be a table of rows; got ") + type_name(*joint));
-    for (auto&& [key, value] : *rows) {
-      const std::string q(key.str());
-      if (t.index_of(q) < 0)
-        r.fail(line_of(value, 1), "row [joint." + q +
-                                      "] is not a coordinate of the table; expected one of " +
-                                      coordinate_list(t));
-      t.joint_rows.push_back(q);
-    }
-  }
+  read_joints(r, doc, t);
+  read_typos(r, doc);
   return t;
 }
 

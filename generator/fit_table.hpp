@@ -1,8 +1,9 @@
 // A published table of linear equations (schema "ossicle-thesis-equations/1", see
-// models/thesis/README.md) as the fitter reads it: the coordinates in equation order, the
-// printed terms of M, C and K, and the coefficient list the fit compares against — every
-// entry of the three matrices, the ones the print omits (zero) included, each with the
-// tolerance it can be held to.
+// models/thesis/README.md), read by its one reader for the fitter and for the runtime's
+// published models alike (strict: an unknown key is an error with file:line): the
+// coordinates in equation order, the printed terms of M, C and K, the joint rows, and the
+// coefficient list the fit compares against — every entry of the three matrices, the
+// ones the print omits (zero) included, each with the tolerance it can be held to.
 //
 // Why every entry, omitted ones too: a model that puts 40 into a coefficient the thesis
 // prints as absent is as wrong as one that misses a printed 40, and only the full matrices
@@ -32,15 +33,27 @@ struct PublishedTerm {
 struct PublishedCoordinate {
   std::string q;       // section-4.3 name, "q4"
   std::string letter;  // the model's own coordinate, "y4"
+  std::string kind;    // "translation", "rotation", or "" when the table does not say
+  std::string what;    // what it is (chapter 3), may be ""
+  int line = 0;
+};
+
+// A [joint.q<i>] row: the incudo-malleal joint's nonlinear terms of row i (thesis
+// §4.1.2), sign(q_i) rupture_moment + stiffness q_i, kept out of K.
+struct PublishedJoint {
+  std::string q;
+  bool has_rupture_moment = false, has_stiffness = false;
+  double rupture_moment = 0, stiffness = 0;
   int line = 0;
 };
 
 struct PublishedTable {
   std::string file, id;
+  std::string name, thesis_section;  // of [model]; "" when not given
   std::vector<PublishedCoordinate> coordinates;  // equation order
   // terms[matrix][{row, col}], indices into `coordinates`; a pair not present is 0
   std::array<std::map<std::pair<std::size_t, std::size_t>, PublishedTerm>, 3> terms;
-  std::vector<std::string> joint_rows;  // q names of [joint.*] rows: kept out of K
+  std::vector<PublishedJoint> joints;  // the [joint.*] rows, in file order
   // index into `coordinates` of a q name, or -1
   long index_of(const std::string& q) const;
 };

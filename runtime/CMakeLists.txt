@@ -19,6 +19,8 @@ target_include_directories(ossicle_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sr
                                                   ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ossicle_runtime PUBLIC ossicle_generator Eigen3::Eigen Boost::headers
                                              nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+# the published tables' one reader (generator/fit_table.hpp), shared with ossicle-fit
+target_link_libraries(ossicle_runtime PRIVATE ossicle_fit)
 target_compile_definitions(ossicle_runtime PRIVATE OSSICLE_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
 ossicle_warnings(ossicle_runtime)
 

@@ -286,7 +286,11 @@ const Coefficient& At(const std::vector<Coefficient>& list, const PublishedTable
 TEST(FitTolerance, HandMadeTable) {
   const PublishedTable t = parse_published_table(kHandMade, "hand.toml");
   ASSERT_EQ(t.coordinates.size(), 2u);
-  EXPECT_EQ(t.joint_rows, std::vector<std::string>{"q4"});
+  ASSERT_EQ(t.joints.size(), 1u);
+  EXPECT_EQ(t.joints[0].q, "q4");
+  EXPECT_FALSE(t.joints[0].has_rupture_moment);
+  EXPECT_TRUE(t.joints[0].has_stiffness);
+  EXPECT_EQ(t.joints[0].stiffness, 1495.0);
   const std::vector<Coefficient> c = table_coefficients(t, false);
   EXPECT_EQ(c.size(), 12u);  // 3 matrices x 2 x 2, omitted entries included
   auto tol = [&](int m, const char* i, const char* j) { return At(c, t, m, i, j).tolerance; };

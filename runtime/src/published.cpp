@@ -2,115 +2,82 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <map>
 #include <stdexcept>
-#include <toml++/toml.h>
 
 #include "content_hash.hpp"
+#include "errors.hpp"
+#include "fit_table.hpp"
+#include "text_file.hpp"
 
 namespace ossicle::runtime {
 namespace {
 
-[[noreturn]] void fail(const std::string& path, const std::string& what) {
-  throw std::invalid_argument(path + ": " + what);
+[[noreturn]] void fail(const std::string& where, const std::string& what) {
+  throw std::invalid_argument(where + ": " + what);
 }
 
-std::string line_of(const toml::node& node, const std::string& path) {
-  const auto& s = node.source();
-  return s.begin.line ? path + ":" + std::to_string(s.begin.line) : path;
+std::string line_of(const std::string& path, int line) { return path + ":" + std::to_string(line); }
+
+fit::PublishedTable parse(const std::string& path, const std::string& text) {
+  try {
+    return fit::parse_published_table(text, path);
+  } catch (const ModelError& e) {
+    throw std::invalid_argument(e.what());
+  }
 }
 
 }  // namespace
 
-bool PublishedDynamics::looks_like_published(const std::string& path) {
-  std::ifstream in(path);
-  std::string line;
-  for (int i = 0; i < 200 && std::getline(in, line); ++i)
-    if (line.rfind("schema = \"ossicle-thesis-equations/", 0) == 0) return true;
+bool PublishedDynamics::looks_like_published(std::string_view text) {
+  std::size_t at = 0;
+  for (int i = 0; i < 200 && at < text.size(); ++i) {
+    const std::size_t end = std::min(text.find('\n', at), text.size());
+    if (text.substr(at, end - at).rfind("schema = \"ossicle-thesis-equations/", 0) == 0) return true;
+    at = end + 1;
+  }
   return false;
 }
 
 PublishedDynamics::PublishedDynamics(const std::string& path, bool as_printed)
+    : PublishedDynamics(path, read_text_file(path, "published table"), as_printed) {}
+
+PublishedDynamics::PublishedDynamics(const std::string& path, const std::string& text, bool as_printed)
     : as_printed_(as_printed) {
-  toml::table doc;
-  try {
-    doc = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    fail(path + ":" + std::to_string(e.source().begin.line), std::string(e.description()));
-  }
-  const auto schema = doc["schema"].value<std::string>();
-  if (!schema || *schema != "ossicle-thesis-equations/1")
-    fail(path, "schema: expected \"ossicle-thesis-equations/1\", got " +
-                   (schema ? "\"" + *schema + "\"" : std::string("nothing")));
-  const std::string id = doc["model"]["id"].value_or(std::string());
+  const fit::PublishedTable table = parse(path, text);
+  const std::string& id = table.id;
   if (id.empty()) fail(path, "[model] id is missing");
   info_.name = "published_" + id;
-  info_.description = doc["model"]["name"].value_or(id) + ", the equations printed in thesis section " +
-                      doc["model"]["thesis_section"].value_or(std::string("4.3")) +
+  info_.description = (table.name.empty() ? id : table.name) + ", the equations printed in thesis section " +
+                      (table.thesis_section.empty() ? std::string("4.3") : table.thesis_section) +
                       (as_printed ? " (as printed, uncorrected)" : " (with the listed corrections)");
   info_.units = "mg-mm-ms";
   info_.kind = "published";
   info_.source = path;
-  {
-    std::ifstream in(path, std::ios::binary);
-    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    info_.content_hash = ossicle::content_hash(text);
-  }
+  info_.content_hash = ossicle::content_hash(text);
 
-  // Coordinates: the section-4.3 index q<i> names the rows; the model's own letter is
-  // what the user sees (Table 3.1).
-  std::map<std::string, int> index;
-  const auto* coords = doc["coordinate"].as_array();
-  if (!coords || coords->empty()) fail(path, "no [[coordinate]] entries");
-  for (const auto& node : *coords) {
-    const auto* c = node.as_table();
-    if (!c) fail(path, "[[coordinate]] must be a table");
-    const std::string q = (*c)["q"].value_or(std::string());
-    const std::string letter = (*c)["letter"].value_or(q);
-    const std::string kind = (*c)["kind"].value_or(std::string());
-    if (q.empty()) fail(line_of(node, path), "coordinate without q");
-    if (kind != "translation" && kind != "rotation")
-      fail(line_of(node, path), "coordinate " + q + ": kind must be \"translation\" or \"rotation\"");
-    if (index.count(q)) fail(line_of(node, path), "coordinate " + q + " appears twice");
-    index[q] = n();
-    coordinate_names_.push_back(letter);
-    coordinate_units_.push_back(kind == "translation" ? "mm" : "rad");
-    coordinate_descriptions_.push_back((*c)["what"].value_or(std::string()));
-    if (q == "q1") q1_row_ = index[q];
+  // Coordinates: the section-4.3 index q<i> names the rows (in the table's order); the
+  // model's own letter is what the user sees (Table 3.1).
+  for (const fit::PublishedCoordinate& c : table.coordinates) {
+    if (c.kind.empty())
+      fail(line_of(path, c.line), "coordinate " + c.q + ": kind must be \"translation\" or \"rotation\"");
+    coordinate_names_.push_back(c.letter);
+    coordinate_units_.push_back(c.kind == "translation" ? "mm" : "rad");
+    coordinate_descriptions_.push_back(c.what);
   }
+  q1_row_ = static_cast<int>(table.index_of("q1"));
   if (q1_row_ < 0) fail(path, "no coordinate q1: the pressure has nowhere to act");
   const int N = n();
   reference_.assign(static_cast<size_t>(N), 0.0);
   M_.assign(static_cast<size_t>(N * N), 0.0);
   C_ = K_ = M_;
-
-  auto read_matrix = [&](const char* key, std::vector<double>& A) {
-    const auto* rows = doc[key].as_table();
-    if (!rows) fail(path, std::string("no [") + key + ".q<i>] rows");
-    for (const auto& [row_key, row_node] : *rows) {
-      const std::string row(row_key.str());
-      if (!index.count(row)) fail(line_of(row_node, path), std::string(key) + "." + row + ": no such coordinate");
-      const auto* terms = row_node.as_table() ? (*row_node.as_table())["terms"].as_array() : nullptr;
-      if (!terms) fail(line_of(row_node, path), std::string(key) + "." + row + ": no terms");
-      for (const auto& term_node : *terms) {
-        const auto* term = term_node.as_table();
-        const std::string col = term ? (*term)["col"].value_or(std::string()) : std::string();
-        if (!index.count(col)) fail(line_of(term_node, path), std::string(key) + "." + row + ": unknown column '" + col + "'");
-        auto value = (*term)["value"].value<double>();
-        if (!value) fail(line_of(term_node, path), std::string(key) + "." + row + "." + col + ": no value");
-        double x = *value;
-        if (!as_printed)
-          if (auto corrected = (*term)["corrected"].value<double>()) x = *corrected;
-        A[static_cast<size_t>(index[row] * N + index[col])] += x;
-      }
-    }
-  };
-  read_matrix("M", M_);
-  read_matrix("C", C_);
-  read_matrix("K", K_);
+  std::vector<double>* matrices[] = {&M_, &C_, &K_};
+  for (int m = 0; m < 3; ++m)
+    for (const auto& [at, term] : table.terms[static_cast<size_t>(m)])
+      (*matrices[m])[at.first * static_cast<size_t>(N) + at.second] =
+          term.has_corrected && !as_printed ? term.corrected : term.value;
   // The printed matrices are symmetric only to their rounding (m4,10 = 35.301 against
   // m10,4 = 35.3007 in model 3). Every analysis must see one matrix: a Cholesky factor
   // reads one triangle, an LU solve both. So M — and, with the corrections, C and K —
@@ -138,23 +105,18 @@ PublishedDynamics::PublishedDynamics(const std::string& path, bool as_printed)
   parameter_names_ = {"Ad"};
   parameter_units_ = {"mm^2"};
   parameter_defaults_ = {60.0};
-  if (const auto* joints = doc["joint"].as_table()) {
-    for (const auto& [row_key, node] : *joints) {
-      const std::string row(row_key.str());
-      if (!index.count(row)) fail(line_of(node, path), "joint." + row + ": no such coordinate");
-      const auto* j = node.as_table();
-      auto mo = j ? (*j)["rupture_moment"].value<double>() : std::nullopt;
-      auto kappa = j ? (*j)["stiffness"].value<double>() : std::nullopt;
-      if (!mo || !kappa) fail(line_of(node, path), "joint." + row + ": needs rupture_moment and stiffness");
-      const std::string letter = coordinate_names_[index[row]];
-      joints_.push_back({index[row], n_parameters(), n_parameters() + 1});
-      parameter_names_.push_back("Mo_" + letter);
-      parameter_units_.push_back("mN*mm");
-      parameter_defaults_.push_back(*mo);
-      parameter_names_.push_back("kappa_" + letter);
-      parameter_units_.push_back("mN*mm");
-      parameter_defaults_.push_back(*kappa);
-    }
+  for (const fit::PublishedJoint& j : table.joints) {
+    if (!j.has_rupture_moment || !j.has_stiffness)
+      fail(line_of(path, j.line), "joint." + j.q + ": needs rupture_moment and stiffness");
+    const int row = static_cast<int>(table.index_of(j.q));
+    const std::string letter = coordinate_names_[static_cast<size_t>(row)];
+    joints_.push_back({row, n_parameters(), n_parameters() + 1});
+    parameter_names_.push_back("Mo_" + letter);
+    parameter_units_.push_back("mN*mm");
+    parameter_defaults_.push_back(j.rupture_moment);
+    parameter_names_.push_back("kappa_" + letter);
+    parameter_units_.push_back("mN*mm");
+    parameter_defaults_.push_back(j.stiffness);
   }
   input_names_ = {"p"};
   input_units_ = {"kPa"};
@@ -174,13 +136,13 @@ PublishedDynamics::PublishedDynamics(const std::string& path, bool as_printed)
       probes_.push_back(probe);
     }
   };
-  if (index.count("q4")) {
+  if (const long q4 = table.index_of("q4"); q4 >= 0) {
     std::vector<double> w(static_cast<size_t>(N), 0.0);
-    w[static_cast<size_t>(index["q4"])] = 1.0;
+    w[static_cast<size_t>(q4)] = 1.0;
     add("umbo", "umbo (z4)", w);
   }
-  if (index.count("q11")) {
-    const int s = index["q11"];
+  if (const long q11 = table.index_of("q11"); q11 >= 0) {
+    const int s = static_cast<int>(q11);
     std::vector<double> w(static_cast<size_t>(N));
     for (int j = 0; j < N; ++j) w[j] = M_[static_cast<size_t>(s * N + j)] / M_[static_cast<size_t>(s * N + s)];
     add("footplate", "stapes footplate (from the q11 row of M)", w);

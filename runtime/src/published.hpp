@@ -10,6 +10,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 
 #include "dynamics.hpp"
 
@@ -17,10 +18,17 @@ namespace ossicle::runtime {
 
 class PublishedDynamics final : public Dynamics {
  public:
-  // Throws std::invalid_argument ("file: what") on a malformed file.
+  // `text` is the file's content, read once: it is parsed (by the schema's one reader,
+  // fit_table.hpp) and hashed from the same bytes. Throws std::invalid_argument
+  // ("file:line: what") on a malformed table, an unknown key included.
+  PublishedDynamics(const std::string& path, const std::string& text, bool as_printed = false);
+  // Reads `path` (within the input-file limits, text_file.hpp) and then as above.
   explicit PublishedDynamics(const std::string& path, bool as_printed = false);
 
-  static bool looks_like_published(const std::string& path);
+  // Whether a file's text declares the published-equations schema (in its first 200
+  // lines, where the schema line of every table is): chooses between a published table
+  // and a model file given by path.
+  static bool looks_like_published(std::string_view text);
 
   void mass_matrix(double t, const double* q, const double* p, double* M) const noexcept override;
   void forcing(double t, const double* q, const double* u, const double* p, const double* in,

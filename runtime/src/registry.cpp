@@ -7,6 +7,7 @@
 
 #include "compiled.hpp"
 #include "published.hpp"
+#include "text_file.hpp"
 #include "user_model.hpp"
 
 #ifndef OSSICLE_DATA_DIR
@@ -25,10 +26,16 @@ std::vector<std::string> published_model_ids() {
   std::vector<std::string> ids;
   const fs::path dir = fs::path(data_directory()) / "thesis";
   std::error_code ec;
-  for (const auto& entry : fs::directory_iterator(dir, ec))
-    if (entry.path().extension() == ".toml" &&
-        PublishedDynamics::looks_like_published(entry.path().string()))
-      ids.push_back(entry.path().stem().string());
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    if (entry.path().extension() != ".toml") continue;
+    std::string text;
+    try {
+      text = read_text_file(entry.path().string(), "published table");
+    } catch (const std::invalid_argument&) {
+      continue;  // not a readable file: not a table that can be opened
+    }
+    if (PublishedDynamics::looks_like_published(text)) ids.push_back(entry.path().stem().string());
+  }
   std::sort(ids.begin(), ids.end());
   return ids;
 }
@@ -64,9 +71,11 @@ std::unique_ptr<Dynamics> open_model(const std::string& spec, const OpenOptions&
       return std::make_unique<CompiledDynamics>(m.table(), "generated", m.model_file);
   }
   if (fs::exists(spec) && fs::is_regular_file(spec)) {
-    if (PublishedDynamics::looks_like_published(spec))
-      return std::make_unique<PublishedDynamics>(spec, options.as_printed);
-    return load_user_model(spec, options).dynamics;
+    // read once: the published table or model file is parsed and hashed from these bytes
+    const std::string text = read_text_file(spec, "model file");
+    if (PublishedDynamics::looks_like_published(text))
+      return std::make_unique<PublishedDynamics>(spec, text, options.as_printed);
+    return load_user_model(spec, text, options).dynamics;
   }
   throw std::invalid_argument("unknown model '" + spec + "' (neither a built-in model nor a file); " +
                               available());

@@ -26,8 +26,6 @@ namespace ossicle::runtime {
 namespace fs = std::filesystem;
 namespace {
 
-std::string read_text(const std::string& path) { return read_text_file(path, "model file"); }
-
 std::string compiler() {
   if (const char* env = std::getenv("CXX"); env && *env) return env;
   return OSSICLE_CXX_COMPILER;
@@ -72,9 +70,12 @@ CachedModel build(const std::string& path, const std::string& text, const ModelC
 }  // namespace
 
 UserModel load_user_model(const std::string& path, const OpenOptions& options) {
-  // Read once: the key and the model come from the same bytes, so a file edited while
-  // this runs is never cached under the key of its other version.
-  const std::string text = read_text(path);
+  return load_user_model(path, read_text_file(path, "model file"), options);
+}
+
+UserModel load_user_model(const std::string& path, const std::string& text, const OpenOptions& options) {
+  // Read once (by the caller): the key and the model come from the same bytes, so a file
+  // edited while this runs is never cached under the key of its other version.
   // Everything that changes the library goes into the key: the model text, the
   // generator, the ABI, the compiler and its flags.
   const std::string key = content_hash(text + "\n" + OSSICLE_VERSION + "\n" +

@@ -43,6 +43,18 @@ void write_inputs(const fs::path& dir) {
   write("loads_row.csv", "load [mN],z9 [rad]\n10,0\n20,0.001,7\n");
   write("model_bad.toml",
         "[model]\nname = \"bad\"\nunits = \"mg-mm-ms\"\n\n[[coordinates]]\nname = \"x\"\nunit = \"furlong\"\n");
+  // published tables with one key their schema does not have: in [model] (line 4) and in
+  // a [[coordinate]] (line 9); both are otherwise a valid one-coordinate table
+  const std::string table_rest =
+      "[M.q1]\nterms = [{ col = \"q1\", printed = \"1.0\", value = 1.0 }]\n"
+      "[C.q1]\nterms = [{ col = \"q1\", printed = \"1.0\", value = 1.0 }]\n"
+      "[K.q1]\nterms = [{ col = \"q1\", printed = \"1000.0\", value = 1000.0 }]\n";
+  write("table_model_key.toml", ("schema = \"ossicle-thesis-equations/1\"\n[model]\nid = \"tiny\"\n"
+                                 "colour = \"red\"\n[[coordinate]]\nq = \"q1\"\nletter = \"x1\"\n"
+                                 "kind = \"translation\"\n" + table_rest).c_str());
+  write("table_coordinate_key.toml", ("schema = \"ossicle-thesis-equations/1\"\n[model]\nid = \"tiny\"\n"
+                                      "[[coordinate]]\nq = \"q1\"\nletter = \"x1\"\nkind = \"translation\"\n"
+                                      "\nunit = \"mm\"\n" + table_rest).c_str());
   fs::create_directory(dir / "adir");
   // hostile inputs of the resource bounds: a waveform whose first line is a sample with a
   // typo (not a header), behind a byte order mark; a sweep of model 2
@@ -86,6 +98,10 @@ const ErrorCase kCases[] = {
      "params_unknown.toml:2: unknown parameter 'Axx'"},
     {"ParameterFileNotFinite", "modes published:model_2 --params {dir}/params_nan.toml --out {out}",
      "params_nan.toml:1: Ad: not a finite number"},
+    {"PublishedTableUnknownModelKey", "modes {dir}/table_model_key.toml --out {out}",
+     "table_model_key.toml:4: unknown key 'colour' in [model]; expected one of id, name"},
+    {"PublishedTableUnknownCoordinateKey", "modes published:{dir}/table_coordinate_key.toml --out {out}",
+     "table_coordinate_key.toml:9: unknown key 'unit' in [[coordinate]]"},
     {"ParameterFileEntryWithoutValue", "modes published:model_2 --params {dir}/params_entry.toml --out {out}",
      "params_entry.toml:1: [[parameters]] needs name and a numeric value"},
     {"AssignmentNotANumber", "modes published:model_2 Ad=sixty --out {out}", "'Ad=sixty': Ad must be given a number"},
