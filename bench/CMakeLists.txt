@@ -29,7 +29,7 @@ target_link_libraries(bench_runtime PRIVATE ossicle_builtin_models nlohmann_json
 target_compile_definitions(bench_runtime PRIVATE OSSICLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ossicle_warnings(bench_runtime)
 
-# The sweep's scaling (issue 7): `ossicle sweep` run as a subprocess on 1 and 2 threads
+# The sweep's scaling: `ossicle sweep` run as a subprocess on 1 and 2 threads
 # and under mpirun -n 2. Run: build/bench/bench_sweep (see its header).
 add_executable(bench_sweep bench_sweep.cpp)
 if(OSSICLE_WITH_MPI)

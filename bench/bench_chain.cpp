@@ -1,4 +1,4 @@
-// The generator's benchmark (issue 2): the N-link 3D chain of generator/chain.hpp.
+// The generator's benchmark: the N-link 3D chain of generator/chain.hpp.
 //  1. derivation: time to derive by each method, to cross-check, to linearize and emit,
 //     and the operation count of the emitted M and F after CSE, for N = 1 … max;
 //  2. the baseline a researcher would otherwise use, measured in the same run:

@@ -1,4 +1,4 @@
-// How `ossicle sweep` scales (issue 7): a joint map of model 3 over level × frequency,
+// How `ossicle sweep` scales: a joint map of model 3 over level × frequency,
 // run by the program itself as a subprocess on 1 thread, on 2 threads and under
 // `mpirun -n 2`, with the wall time of each, the scaling efficiency T1 / (2 T2), the
 // per-point cost distribution (median, p10, p90, max, from the 1-thread run's timing

@@ -21,7 +21,7 @@ add_executable(ossicle-generate main.cpp)
 target_link_libraries(ossicle-generate PRIVATE ossicle_generator)
 ossicle_warnings(ossicle-generate)
 
-# ossicle-fit: least-squares fit of a model's parameters to a published table (issue 3)
+# ossicle-fit: least-squares fit of a model's parameters to a published table
 add_library(ossicle_fit STATIC fit.cpp fit_report.cpp fit_table.cpp fit_write.cpp)
 target_link_libraries(ossicle_fit PUBLIC ossicle_generator)
 ossicle_warnings(ossicle_fit)

@@ -1,6 +1,6 @@
 // ossicle-fit's engine: least-squares fitting of a model's parameters so that its
-// linearized M, C, K reproduce a published table (issue 3, "Reconstructing the
-// parameters"; the tables are models/thesis/*.toml).
+// linearized M, C, K reproduce a published table (the parameters the thesis does not
+// list, reconstructed from the equations it prints; the tables are models/thesis/*.toml).
 //
 // The model is derived once (Kane, then linearize(): M, C, K as program expressions in
 // the parameters) and evaluated numerically for every trial parameter set. Residuals are

@@ -1,5 +1,5 @@
 // ossicle-fit: fits a model's parameters so that its linearized M, C, K reproduce a
-// published table (issue 3, "Reconstructing the parameters"). See usage() and
+// published table (the parameters the thesis does not list). See usage() and
 // models/middle_ear/README.md, section "Fitting".
 #include <fstream>
 #include <iostream>

@@ -1,4 +1,5 @@
-// Model files: the TOML form of a ModelDef (see models/examples/ for the schema in use).
+// Model files: the TOML form of a ModelDef (the schema: README.md, section "Model files";
+// models written in it: models/triple_pendulum.toml and models/middle_ear/).
 //
 // This layer checks only what can be seen in the file itself: TOML syntax, the keys and
 // value types of every table, required keys, one-of choices (a frame is a rotation or a

@@ -24,7 +24,7 @@ target_link_libraries(ossicle_runtime PRIVATE ossicle_fit)
 target_compile_definitions(ossicle_runtime PRIVATE OSSICLE_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
 ossicle_warnings(ossicle_runtime)
 
-# Sweeps across processes (issue 7): Open MPI on Debian (libopenmpi-dev). Off by
+# Sweeps across processes: Open MPI on Debian (libopenmpi-dev). Off by
 # default under the sanitizers: Open MPI's own allocations (libmpi, libopen-pal) are
 # never freed and LeakSanitizer would fail every MPI run; the sweep's MPI code is the
 # same either way, and the threaded path is what the sanitizer build checks.

@@ -100,27 +100,27 @@ ossicle_runtime_test(test_ossicle_program)
 ossicle_runtime_test(test_program_errors)
 # the compiled-model cache: ownership, modes, links, digests, interrupted and concurrent runs
 ossicle_runtime_test(test_model_cache)
-# State sets and joint transitions (issue 5): the triple pendulum with its third joint
+# State sets and joint transitions: the triple pendulum with its third joint
 # locked against an independently derived double pendulum with a composite second link.
 add_generated_model(double_pendulum_composite MODEL ${PROJECT_SOURCE_DIR}/tests/models/double_pendulum_composite.toml
                     OUTPUT_DIR ${PROJECT_BINARY_DIR}/test_kernels)
 ossicle_runtime_test(test_state_set)
 target_link_libraries(test_state_set PRIVATE ossicle_model_double_pendulum_composite)
-# Static calibration of the incudo-malleal joint (issue 5; thesis 4.1.2): `ossicle calibrate`.
+# Static calibration of the incudo-malleal joint (thesis 4.1.2): `ossicle calibrate`.
 ossicle_runtime_test(test_calibration)
 # Results whole or not at all, text into gnuplot only as data, killed runs, paths that
 # are not UTF-8, --out checked first; ossicle-generate's --out too.
 ossicle_runtime_test(test_results_whole)
 target_compile_definitions(test_results_whole PRIVATE OSSICLE_GENERATE="$<TARGET_FILE:ossicle-generate>")
 add_dependencies(test_results_whole ossicle-generate)
-# Screw analysis (issue 6; thesis 3.1.3, paper 2): a screw joint of known pitch about an
+# Screw analysis (thesis 3.1.3, paper 2): a screw joint of known pitch about an
 # oblique offset axis, the free rigid body moved as a rolling cone, the power of the
 # force screws on the triple pendulum and model 2, and `ossicle screw` end to end.
 add_generated_model(screw_joint MODEL ${PROJECT_SOURCE_DIR}/tests/models/screw_joint.toml
                     OUTPUT_DIR ${PROJECT_BINARY_DIR}/test_kernels)
 ossicle_runtime_test(test_screw)
 target_link_libraries(test_screw PRIVATE ossicle_model_screw_joint ossicle_model_free_rigid_body)
-# Sweeps (issue 7): the sweep file, designs, Sobol' indices, the program end to end.
+# Sweeps: the sweep file, designs, Sobol' indices, the program end to end.
 ossicle_runtime_test(test_sweep)
 # Resource bounds: the sweep stream guarded and locked, threads, memory and step limits,
 # input files that never end, file:line in sweep errors, byte order marks.

@@ -4,7 +4,7 @@
 // print does not list is 0.
 //
 // The parameters are fitted (ossicle-fit, models/middle_ear/README.md "Status of the fit").
-// Two measures per matrix: the worst absolute residual, and the goal of issue 3 (a
+// Two measures per matrix: the worst absolute residual, and the fit's goal (a
 // coefficient is met when within max(0.5 % of it, half a unit of its printed last
 // decimal); an entry the print omits takes half a unit of the finest decimal printed in
 // its row, as ossicle-fit does, reimplemented here independently). The worst absolute
@@ -33,7 +33,7 @@ namespace {
 struct PublishedMatrix {
   std::vector<double> value;  // corrected where present, else as printed; 0 if not listed
   std::vector<double> band;   // half a unit of the last printed digit (0 if not listed)
-  std::vector<double> goal;   // issue 3's tolerance: max(0.5 %, band); unlisted: row's finest band
+  std::vector<double> goal;   // the goal's tolerance: max(0.5 %, band); unlisted: row's finest band
 };
 
 struct PublishedTable {
@@ -100,7 +100,7 @@ struct Residual {
   double worst = 0;                 // max |generated - published| over all n x n entries
   std::string where;                // the worst entry, as "[q_i, q_j] generated vs published"
   int outside_rounding = 0;         // entries beyond the printed rounding (unlisted: 1e-9)
-  int beyond_goal = 0;              // entries beyond issue 3's goal (PublishedMatrix::goal)
+  int beyond_goal = 0;              // entries beyond the fit's goal (PublishedMatrix::goal)
   double worst_scaled = 0;          // max |generated - published| / goal
   int entries = 0;
 };

@@ -1,4 +1,4 @@
-// A sweep file (`ossicle sweep SWEEP.toml`, issue 7): which model, which analysis with
+// A sweep file (`ossicle sweep SWEEP.toml`): which model, which analysis with
 // which fixed settings, and the points to run it at — grid axes over inputs (level,
 // frequency, load) and model parameters, combined as a Cartesian product, and/or a
 // sampled design over parameter ranges (Latin hypercube, Sobol' sequence, or the

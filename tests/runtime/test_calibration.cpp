@@ -1,5 +1,4 @@
-// The static calibration of the incudo-malleal joint (thesis §4.1.2; issue 5,
-// "Static calibration"): the generalized loads against finite differences of the point
+// The static calibration of the incudo-malleal joint (thesis §4.1.2): the generalized loads against finite differences of the point
 // positions, the locked statics against their own equations, the open joint's rupture
 // moment acting against the motion, the round trip κ → deflection → κ to 1e-9 (z9 and a
 // point's displacement as targets) and against the closed form, the published equations

@@ -1,5 +1,5 @@
 // Modes and frequency response against closed forms and against the transient
-// integrator (issue 4's checks): two-mass chain frequencies exact to 1e-10, damped
+// integrator: two-mass chain frequencies exact to 1e-10, damped
 // eigenvalues roots of det(λ²M + λC + K), the steady state of the frequency response
 // equal to a settled transient to 1e-6, and generated model 2 beside the published one.
 #include <gtest/gtest.h>

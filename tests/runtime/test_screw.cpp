@@ -1,4 +1,4 @@
-// Screw analysis (issue 6; thesis §3.1.3, paper 2): velocity screws of known motions
+// Screw analysis (thesis §3.1.3, paper 2): velocity screws of known motions
 // against their closed forms (a fixed oblique axis, a screw joint of known pitch, a pure
 // translation, a cone rolling on a plane), reference-point independence, the power of
 // the force screws against the generalized forces, the ellipse fit, the sidedness of an

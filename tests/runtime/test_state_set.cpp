@@ -1,4 +1,4 @@
-// State sets, kineto-static reactions and transitions (issue 5; thesis §3.2.3, §3.2.4,
+// State sets, kineto-static reactions and transitions (thesis §3.2.3, §3.2.4,
 // §4.2.2, §5.1, papers 3 and 4): parsing, reactions against a hand computation, the
 // locked triple pendulum against an independently derived composite double pendulum
 // (tests/models/double_pendulum_composite.toml), the impulse of an imposition (free

@@ -1,4 +1,4 @@
-// Sweeps (issue 7): the sweep file's parser and its errors, grid enumeration, the
+// Sweeps: the sweep file's parser and its errors, grid enumeration, the
 // sampled designs (Latin hypercube strata, Sobol' points), Sobol' indices on the
 // Ishigami function against its analytic values, sweep points against the single runs
 // they stand for (closed forms on the two-mass chain; `ossicle freq` and `ossicle sim`

@@ -1,4 +1,4 @@
-// The transient integrator (issue 4's checks): convergence as the tolerance is halved,
+// The transient integrator: convergence as the tolerance is halved,
 // energy conserved without damping and input, the input's work equal to dissipated plus
 // stored energy, the stiff integrator beside Dormand–Prince, and no allocation per step.
 #include <gtest/gtest.h>
