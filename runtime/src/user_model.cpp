@@ -10,10 +10,10 @@
 #include <vector>
 
 #include "compiled.hpp"
-#include "model_cache.hpp"
-#include "derivation.hpp"
-#include "emit.hpp"
+#include "content_hash.hpp"
 #include "errors.hpp"
+#include "generate.hpp"
+#include "model_cache.hpp"
 #include "model_file.hpp"
 #include "text_file.hpp"
 #include "version.hpp"
@@ -26,10 +26,6 @@ namespace ossicle::runtime {
 namespace fs = std::filesystem;
 namespace {
 
-std::string last_action;
-
-std::string read_text(const std::string& path) { return read_text_file(path, "model file"); }
-
 std::string compiler() {
   if (const char* env = std::getenv("CXX"); env && *env) return env;
   return OSSICLE_CXX_COMPILER;
@@ -39,54 +35,47 @@ std::string compiler() {
 const char* const flags = "-std=c++17 -O2 -fPIC -shared";
 const std::vector<std::string> flag_words = {"-std=c++17", "-O2", "-fPIC", "-shared"};
 
-// Generates the model from `text` (the same steps as ossicle-generate, the Kane =
+// Generates the model from `text` as ossicle-generate does (generate(), the Kane =
 // Lagrange check included), compiles it in the cache's key directory and stores it.
 CachedModel build(const std::string& path, const std::string& text, const ModelCache& cache,
                   const OpenOptions& options) {
-  ModelDef def;
-  std::unique_ptr<System> system;
+  GenerateOptions go;
+  go.generator_version = OSSICLE_VERSION;
+  go.source_name = fs::path(path).filename().string();
+  GeneratedModel generated;
   try {
-    def = parse_model_text(text, path);
-    system = std::make_unique<System>(def);
+    generated = generate(parse_model_text(text, path), go);
   } catch (const ModelError& e) {
     throw std::invalid_argument(e.what());
   }
-  const System& sys = *system;
-  Derivation d(sys);
-  const CrossCheck check = cross_check(d, 20, 20261214u, true);
-  if (!check.passed(1e-10))
-    throw std::runtime_error(path + ": Kane's and Lagrange's equations disagree (mass matrix " +
-                             std::to_string(check.max_relative_mass) + ", forcing " +
-                             std::to_string(check.max_relative_forcing) + ")");
-  EmitOptions eo;
-  eo.generator_version = OSSICLE_VERSION;
-  eo.source_name = fs::path(path).filename().string();
-  const EmittedModel emitted = emit_model(d, linearize(d), eo);
+  const EmittedModel& emitted = generated.emitted;
+  const std::string& name = generated.name;
   const fs::path& dir = cache.dir();
   cache.make_directory("ossicle");
   cache.write("ossicle/model_abi.h", model_abi_header_text);
-  cache.write(sys.name() + ".hpp", emitted.header);
-  cache.write(sys.name() + ".cpp", emitted.source);
-  cache.write(sys.name() + ".eqs.txt", emitted.equations);
+  cache.write(name + ".hpp", emitted.header);
+  cache.write(name + ".cpp", emitted.source);
+  cache.write(name + ".eqs.txt", emitted.equations);
   if (!options.quiet)
-    std::fprintf(stderr, "ossicle: compiling model %s (%s); cached in %s\n", sys.name().c_str(),
+    std::fprintf(stderr, "ossicle: compiling model %s (%s); cached in %s\n", name.c_str(),
                  path.c_str(), dir.c_str());
-  const std::string source = (dir / (sys.name() + ".cpp")).string();
+  const std::string source = (dir / (name + ".cpp")).string();
   std::vector<std::string> arguments = flag_words;
   arguments.insert(arguments.end(), {"-I" + dir.string(), source});
-  CachedModel model{cache.compile(compiler(), arguments, source), sys.name()};
+  CachedModel model{cache.compile(compiler(), arguments, source), name};
   cache.store(model);
   return model;
 }
 
 }  // namespace
 
-const std::string& last_user_model_action() { return last_action; }
+UserModel load_user_model(const std::string& path, const OpenOptions& options) {
+  return load_user_model(path, read_text_file(path, "model file"), options);
+}
 
-std::unique_ptr<Dynamics> load_user_model(const std::string& path, const OpenOptions& options) {
-  // Read once: the key and the model come from the same bytes, so a file edited while
-  // this runs is never cached under the key of its other version.
-  const std::string text = read_text(path);
+UserModel load_user_model(const std::string& path, const std::string& text, const OpenOptions& options) {
+  // Read once (by the caller): the key and the model come from the same bytes, so a file
+  // edited while this runs is never cached under the key of its other version.
   // Everything that changes the library goes into the key: the model text, the
   // generator, the ABI, the compiler and its flags.
   const std::string key = content_hash(text + "\n" + OSSICLE_VERSION + "\n" +
@@ -95,7 +84,7 @@ std::unique_ptr<Dynamics> load_user_model(const std::string& path, const OpenOpt
   const ModelCache cache(options.cache_dir.empty() ? default_cache_directory() : options.cache_dir,
                          key, options.quiet);
   std::optional<CachedModel> model = cache.find();
-  last_action = model ? "cached" : "compiled";
+  const bool compiled = !model;
   if (!model) {
     try {
       model = build(path, text, cache, options);
@@ -109,7 +98,7 @@ std::unique_ptr<Dynamics> load_user_model(const std::string& path, const OpenOpt
   using Entry = const ossicle_model* (*)();
   auto entry = reinterpret_cast<Entry>(::dlsym(keep.get(), ("ossicle_model_" + model->name).c_str()));
   if (!entry) throw std::runtime_error(library + ": no symbol ossicle_model_" + model->name);
-  return std::make_unique<CompiledDynamics>(entry(), "user", path, keep);
+  return {std::make_unique<CompiledDynamics>(entry(), "user", path, keep), compiled};
 }
 
 }  // namespace ossicle::runtime
