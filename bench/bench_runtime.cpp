@@ -1,12 +1,13 @@
 // The runtime's benchmark (issue 4, "Benchmarks"): model 3 run by Ossicle against the
-// baseline a researcher would otherwise use, SciPy and numpy on the same equations
+// baselines a researcher would otherwise use, SciPy and numpy on the same equations
 // (bench/scipy_runtime.py, run as a subprocess in the same run):
 //  1. transient: 100 ms of the published linear equations of model 3 (thesis section
-//     4.3.4, corrected coefficients, joint terms off) driven by a 1 kHz tone at 100 dB
-//     SPL, tolerance 1e-9 abs and rel; Ossicle's dopri5 (runtime::simulate) against
-//     solve_ivp RK45 and DOP853. Every run's error is measured against a reference
-//     (Ossicle's dopri5 at 1e-13) on the same output grid, and Ossicle is also run over
-//     a range of tolerances, so that speed can be compared at equal accuracy. The
+//     4.3.4, corrected coefficients, joint terms off) driven by a pure 1 kHz tone at
+//     100 dB SPL from rest. A work-precision table: Ossicle's dopri5 (runtime::simulate)
+//     and solve_ivp's RK45, DOP853, and the stiff LSODA, BDF and Radau with the exact
+//     Jacobian, each at tolerances 1e-6 ... 1e-12 (abs = rel). Every error is measured
+//     against the exact solution of this linear ODE (exact_tone.hpp), computed here
+//     once and itself checked (finite-difference residual, a Radau run at 1e-13). The
 //     generated nonlinear model 3 (joint terms off) is timed as an extra line;
 //  2. sweep: 10,000 log-spaced frequencies 100 Hz – 10 kHz of the same equations by
 //     frequency_response ("direct", "modal", "auto") against numpy.linalg.solve on the
@@ -28,6 +29,7 @@
 #include <vector>
 
 #include "drive.hpp"
+#include "exact_tone.hpp"
 #include "frequency.hpp"
 #include "inputs.hpp"
 #include "linear.hpp"
@@ -38,6 +40,7 @@
 namespace {
 using namespace ossicle::runtime;
 using Clock = std::chrono::steady_clock;
+constexpr double pi = 3.14159265358979323846;
 
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 // CPU seconds of this process: less affected than wall time by the other processes
@@ -86,9 +89,13 @@ Samples samples_of(const TransientResult& r) {
 // The error of a run against the reference: for each state component its largest
 // deviation over the samples relative to its largest magnitude in the reference (the
 // coordinates differ by orders of magnitude: z11 is ~1e-7 mm, z4 ~1e-4 mm), then the
-// worst component. NaN when the grids differ.
-double state_error(const Samples& x, const Samples& reference) {
-  if (x.size() != reference.size() || x.empty() || x[0].size() != reference[0].size()) return NAN;
+// worst component. NaN when the grids differ (times or sizes).
+double state_error(const std::vector<double>& t, const Samples& x, const std::vector<double>& t_ref,
+                   const Samples& reference) {
+  if (x.size() != reference.size() || t.size() != t_ref.size() || x.empty() || x[0].size() != reference[0].size())
+    return NAN;
+  for (size_t k = 0; k < t.size(); ++k)
+    if (std::abs(t[k] - t_ref[k]) > 1e-9 * std::max(1.0, std::abs(t_ref.back()))) return NAN;
   double worst = 0;
   for (size_t i = 0; i < reference[0].size(); ++i) {
     double scale = 0, deviation = 0;
@@ -101,19 +108,34 @@ double state_error(const Samples& x, const Samples& reference) {
   return worst;
 }
 
+// The reference a run is measured against: times and samples.
+struct Reference {
+  std::vector<double> t;
+  Samples x;
+  double error_of(const std::vector<double>& t_run, const Samples& x_run) const {
+    return state_error(t_run, x_run, t, x);
+  }
+};
+
 struct TransientRow {
   std::string solver;
   double tol = 0, seconds = NAN, cpu = NAN, error = NAN;
-  long steps = -1, rhs = -1;
+  long steps = -1, rhs = -1, jacobians = -1, factorizations = -1;
+  int runs = 0;
+  bool ossicle = false;
+  std::string failure;  // non-empty: the run failed, and why
 };
 
 // Median wall time of `repeats` calls of simulate (the whole call: setup, integration,
 // dense output onto the grid, recording), with the last run's counts and error.
 TransientRow time_simulate(const std::string& solver, const Dynamics& model, const std::vector<double>& p,
                            const Drive& drive, TransientOptions o, double tol, int repeats,
-                           const Samples& reference) {
+                           const Reference& reference) {
   o.abs_tol = o.rel_tol = tol;
-  TransientRow row{solver, tol};
+  TransientRow row;
+  row.solver = solver;
+  row.tol = tol;
+  row.ossicle = true;
   std::vector<double> times, cpu;
   TransientResult r;
   for (int k = 0; k < repeats; ++k) {
@@ -123,32 +145,97 @@ TransientRow time_simulate(const std::string& solver, const Dynamics& model, con
     times.push_back(since(t0));
     cpu.push_back(cpu_now() - c0);
   }
+  row.runs = repeats;
   row.seconds = median(times);
   row.cpu = median(cpu);
   row.steps = r.steps;
   row.rhs = r.rhs_evaluations;
-  row.error = state_error(samples_of(r), reference);
+  row.error = reference.error_of(r.t, samples_of(r));
   return row;
 }
 
-void print_transient_row(const TransientRow& r, const std::string& ratio, const std::string& cpu_ratio,
-                         const std::string& equal) {
-  const std::string steps = r.steps >= 0 ? std::to_string(r.steps) : "-";
-  std::printf("  %-30s %6.0e %9.1f %9.1f %7s %8ld %8.1e %6s %6s %8s\n", r.solver.c_str(), r.tol, r.seconds * 1e3,
-              r.cpu * 1e3, steps.c_str(), r.rhs, r.error, ratio.c_str(), cpu_ratio.c_str(), equal.c_str());
+// One row of the baseline's JSON (scipy_runtime.py, transient).
+TransientRow baseline_row(const std::string& method, const nlohmann::json& m, const Reference& reference) {
+  TransientRow row;
+  row.solver = "SciPy " + method;
+  row.tol = m.value("tol", NAN);
+  if (m.contains("error")) {
+    row.failure = m["error"].get<std::string>();
+    return row;
+  }
+  row.seconds = m["median_s"];
+  row.cpu = m.value("cpu_s", NAN);
+  row.runs = static_cast<int>(m["times_s"].size());
+  row.rhs = m["nfev"];
+  row.jacobians = m.value("njev", -1L);
+  row.factorizations = m.value("nlu", -1L);
+  row.error = reference.error_of(m["t"].get<std::vector<double>>(), m["x"].get<Samples>());
+  return row;
 }
 
 std::string ratio_text(double x) {
   if (!std::isfinite(x)) return "-";
   char b[32];
-  std::snprintf(b, sizeof b, "%.0fx", x);
+  std::snprintf(b, sizeof b, x < 9.95 ? "%.1fx" : "%.0fx", x);
   return b;
+}
+
+std::string count_text(long x) { return x >= 0 ? std::to_string(x) : "-"; }
+
+// At equal or better accuracy: the fastest Ossicle run whose error is no larger.
+double fastest_at_least_as_accurate(const std::vector<TransientRow>& rows, double error) {
+  double fastest = NAN;
+  for (const auto& c : rows)
+    if (c.ossicle && c.error <= error && !(c.seconds >= fastest)) fastest = c.seconds;
+  return fastest;
+}
+
+void print_transient_header() {
+  std::printf("  %-24s %6s %4s %9s %9s %7s %8s %5s %5s %8s %7s %7s\n", "solver", "tol", "runs", "wall ms", "cpu ms",
+              "steps", "f evals", "jac", "LU", "error", "same", "@acc");
+}
+
+// `same`: this row's time / Ossicle's at the same tolerance; `at_acc`: this row's
+// time / the fastest Ossicle run at least as accurate ("none": no Ossicle run is).
+void print_transient_row(const TransientRow& r, const std::vector<TransientRow>& rows) {
+  if (!r.failure.empty()) {
+    std::printf("  %-24s %6.0e  failed: %s\n", r.solver.c_str(), r.tol, r.failure.substr(0, 80).c_str());
+    return;
+  }
+  std::string same = "", at_acc = "";
+  if (!r.ossicle) {
+    for (const auto& c : rows)
+      if (c.ossicle && c.tol == r.tol) same = ratio_text(r.seconds / c.seconds);
+    const double fastest = fastest_at_least_as_accurate(rows, r.error);
+    at_acc = std::isfinite(fastest) ? ratio_text(r.seconds / fastest) : "none";
+  }
+  std::printf("  %-24s %6.0e %4d %9.1f %9.1f %7s %8ld %5s %5s %8.1e %7s %7s\n", r.solver.c_str(), r.tol, r.runs,
+              r.seconds * 1e3, r.cpu * 1e3, count_text(r.steps).c_str(), r.rhs, count_text(r.jacobians).c_str(),
+              count_text(r.factorizations).c_str(), r.error, same.c_str(), at_acc.c_str());
+}
+
+std::vector<double> parse_list(const std::string& text) {
+  std::vector<double> v;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) v.push_back(std::stod(item));
+  if (v.empty()) throw std::invalid_argument("bench_runtime: empty list '" + text + "'");
+  return v;
+}
+
+std::string join(const std::vector<double>& v) {
+  std::ostringstream out;
+  out.precision(17);
+  for (size_t i = 0; i < v.size(); ++i) out << (i ? "," : "") << v[i];
+  return out.str();
 }
 
 struct Options {
   std::string python = "/usr/bin/python3";
-  int transient_repeats = 5, sweep_repeats = 20, points = 10000;
-  double duration = 100, output_step = 0.1, tol = 1e-9, reference_tol = 1e-13;
+  int transient_repeats = 3, sweep_repeats = 20, points = 10000;
+  double duration = 100, output_step = 0.1, tol = 1e-9, check_tol = 1e-13, budget_s = 2.0;
+  std::vector<double> tols = {1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12};
+  std::string methods = "RK45,DOP853,LSODA,BDF,Radau";
   bool baseline = true;
 };
 
@@ -161,7 +248,8 @@ nlohmann::json run_baseline(const Options& o, const std::string& toml, double am
   cmd.precision(17);
   cmd << o.python << " " OSSICLE_SOURCE_DIR "/bench/scipy_runtime.py --toml " << toml << " --duration "
       << o.duration << " --output-step " << o.output_step << " --tone-hz 1000 --amplitude-pa " << amplitude_pa
-      << " --tol " << o.tol << " --repeats " << o.transient_repeats << " --sweep-points " << o.points
+      << " --tols " << join(o.tols) << " --methods " << o.methods << " --repeats " << o.transient_repeats
+      << " --budget-s " << o.budget_s << " --check-tol " << o.check_tol << " --sweep-points " << o.points
       << " --sweep-repeats " << o.sweep_repeats << " --from 100 --to 10000 > " << out << " 2> " << err;
   const int rc = std::system(cmd.str().c_str());
   nlohmann::json j;
@@ -179,6 +267,17 @@ nlohmann::json run_baseline(const Options& o, const std::string& toml, double am
   return j;
 }
 
+// The exact solution of a model's linear equations for the tone from rest at its
+// reference configuration (exact_tone.hpp), on the output grid.
+ossicle::bench::ExactTone exact_tone(const Dynamics& model, const std::vector<double>& p, const Drive& drive,
+                            double amplitude_pa, double tone_hz) {
+  const LinearSystem sys = linear_system(model, p);
+  Eigen::VectorXd offset = Eigen::VectorXd::Zero(2 * model.n());
+  for (int i = 0; i < model.n(); ++i) offset(i) = model.reference_coordinates()[static_cast<size_t>(i)];
+  return ossicle::bench::ExactTone(sys, drive.input, drive.input_per_pascal * amplitude_pa,
+                          2 * pi * tone_hz * drive.seconds_per_time_unit, offset);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -191,14 +290,21 @@ int main(int argc, char** argv) {
     else if (a == "--transient-repeats") o.transient_repeats = std::max(1, std::stoi(next()));
     else if (a == "--sweep-repeats") o.sweep_repeats = std::max(1, std::stoi(next()));
     else if (a == "--points") o.points = std::max(2, std::stoi(next()));
+    else if (a == "--tols") o.tols = parse_list(next());
+    else if (a == "--methods") o.methods = next();
+    else if (a == "--budget") o.budget_s = std::stod(next());
     else {
       std::cout << "usage: bench_runtime [--python /usr/bin/python3] [--no-baseline]\n"
-                   "                     [--transient-repeats 5] [--sweep-repeats 20] [--points 10000]\n";
+                   "                     [--transient-repeats 3] [--sweep-repeats 20] [--points 10000]\n"
+                   "                     [--tols 1e-6,1e-7,...,1e-12] [--methods RK45,DOP853,LSODA,BDF,Radau]\n"
+                   "                     [--budget 2]  (seconds: a SciPy row's repeats stop when one more\n"
+                   "                                    run would take it past this)\n"
+                   "  fewer repeats, e.g. --transient-repeats 1 --sweep-repeats 5 --tols 1e-6,1e-9,1e-12\n";
       return a == "--help" ? 0 : 2;
     }
   }
   const std::string load_start = load_average();
-  std::printf("Ossicle %s runtime benchmark: model 3, medians (transient %d runs, sweep %d runs)\n",
+  std::printf("Ossicle %s runtime benchmark: model 3, medians (transient up to %d runs, sweep %d runs)\n",
               OSSICLE_VERSION, o.transient_repeats, o.sweep_repeats);
   std::printf("machine: %u hardware threads, load average %s at the start; other processes may be\n"
               "running, so absolute times are noisy (ratios are measured in the same run)\n\n",
@@ -208,6 +314,7 @@ int main(int argc, char** argv) {
   const auto published = open_model("published:model_3");
   const std::vector<double> p_pub =
       joint_terms_off(*published, {"Mo_z8", "kappa_z8", "Mo_z9", "kappa_z9", "Mo_z10", "kappa_z10"});
+  const double tone_hz = 1000;
   const auto tone = make_tone("1000Hz@100dB");
   const double amplitude_pa = parse_tone_amplitude_pa("100dB");
   const Drive drive = make_drive(*published, tone.get());
@@ -217,32 +324,36 @@ int main(int argc, char** argv) {
   to.progress = false;
 
   // 1. transient
-  std::printf("1. Transient: %.0f ms, tone 1 kHz at 100 dB SPL (%.3f Pa), %zu output samples\n"
-              "   published equations of model 3 (corrected, joint terms off), n = %d\n",
-              o.duration, amplitude_pa, static_cast<size_t>(std::lround(o.duration / o.output_step)) + 1,
-              published->n());
-  TransientOptions ref_options = to;
-  ref_options.abs_tol = ref_options.rel_tol = o.reference_tol;
-  const auto t_ref = Clock::now();
-  const TransientResult reference_run = simulate(*published, p_pub, drive, ref_options);
-  const double reference_s = since(t_ref);
-  const Samples reference = samples_of(reference_run);
-  const TransientRow ours = time_simulate("Ossicle dopri5", *published, p_pub, drive, to, o.tol,
-                                          o.transient_repeats, reference);
-  // Ossicle's work-precision curve, for the comparison at equal accuracy below
-  std::vector<TransientRow> curve;
-  for (double tol : {1e-7, 1e-8, 1e-10, 1e-11, 1e-12})
-    curve.push_back(time_simulate("Ossicle dopri5", *published, p_pub, drive, to, tol, 3, reference));
-  curve.push_back(ours);
+  const size_t samples = static_cast<size_t>(std::lround(o.duration / o.output_step)) + 1;
+  std::printf("1. Transient: %.0f ms, pure tone 1 kHz at 100 dB SPL (%.3f Pa) from rest, %zu output samples\n"
+              "   published equations of model 3 (corrected, symmetrized, joint terms off), n = %d\n",
+              o.duration, amplitude_pa, samples, published->n());
+  Reference exact;
+  for (size_t k = 0; k < samples; ++k) exact.t.push_back(static_cast<double>(k) * o.output_step);
+  const ossicle::bench::ExactTone solution = exact_tone(*published, p_pub, drive, amplitude_pa, tone_hz);
+  exact.x = solution.on_grid(exact.t);
+  double stiffest = 0;
+  for (const auto& l : solution.eigenvalues()) stiffest = std::min(stiffest, l.real());
 
-  // the generated nonlinear model 3, joint stiffness and rupture torques off
+  std::vector<TransientRow> rows;
+  for (double tol : o.tols)
+    rows.push_back(time_simulate("Ossicle dopri5", *published, p_pub, drive, to, tol, o.transient_repeats, exact));
+  TransientOptions check_options = to;
+  check_options.abs_tol = check_options.rel_tol = o.check_tol;
+  const TransientResult dopri_check = simulate(*published, p_pub, drive, check_options);
+
+  // the generated nonlinear model 3, joint stiffness and rupture torques off: against
+  // its own run at the check tolerance. Its linearization is no reference: with kappa = 0
+  // the joint coordinates are free (eigenvalues ~1e-7 /ms, eigenvector condition ~1e8),
+  // and the nonlinear terms drive them away from it (measured: O(1) in z5..z10).
   const auto generated = open_model("middle_ear_model_3");
   const std::vector<double> p_gen =
       joint_terms_off(*generated, {"kappa8", "kappa9", "kappa10", "Mo8", "Mo9", "Mo10"});
   const Drive drive_gen = make_drive(*generated, tone.get());
-  const Samples reference_gen = samples_of(simulate(*generated, p_gen, drive_gen, ref_options));
-  const TransientRow gen = time_simulate("Ossicle dopri5, generated (*)", *generated, p_gen, drive_gen, to,
-                                         o.tol, o.transient_repeats, reference_gen);
+  const TransientResult gen_check = simulate(*generated, p_gen, drive_gen, check_options);
+  const Reference own_gen{gen_check.t, samples_of(gen_check)};
+  const TransientRow gen = time_simulate("Ossicle dopri5, gen. (*)", *generated, p_gen, drive_gen, to, o.tol,
+                                         o.transient_repeats, own_gen);
 
   // 2. sweep (Ossicle's side; the baseline's comes with the transient's below)
   const LinearSystem sys = linear_system(*published, p_pub);
@@ -289,48 +400,76 @@ int main(int argc, char** argv) {
     std::printf("\n  baseline: %s is missing (%s); only Ossicle's numbers are printed for it\n",
                 have_numpy ? "SciPy" : "numpy", base["missing"].get<std::string>().c_str());
 
-  std::printf("\n  reference: Ossicle dopri5 at %.0e abs/rel, %ld steps, %.0f ms\n", o.reference_tol,
-              reference_run.steps, reference_s * 1e3);
-  std::printf("  %-30s %6s %9s %9s %7s %8s %8s %6s %6s %8s\n", "solver", "tol", "wall ms", "cpu ms", "steps",
-              "f evals", "error", "ratio", "cpu", "@acc");
-  print_transient_row(ours, "1x", "1x", "");
-  for (const char* method : {"RK45", "DOP853"}) {
+  // the reference and its checks
+  std::printf("\n  reference: the exact solution x(t) = e^{At}(-x_p(0)) + x_p(t), x_p = Im(X e^{iwt}),\n"
+              "  X = (iwI - A)^-1 e, e^{At} by the eigendecomposition of A (exact_tone.hpp)\n");
+  std::printf("    eigendecomposition: residual max|AV - VL|/max|A| %.1e, cond(V) %.0f, stiffest eigenvalue %.1f /ms\n",
+              solution.eigen_residual, solution.eigenvector_condition, stiffest);
+  std::printf("    finite-difference residual of the ODE on the grid (4th order, h = 1e-5 ms): %.1e\n",
+              solution.residual(exact.t, 1e-5));
+  if (have_scipy && base.contains("check") && !base["check"].contains("error")) {
+    const TransientRow check = baseline_row("Radau", base["check"], exact);
+    std::printf("    SciPy Radau at %.0e vs the exact solution: %.1e (%.0f ms, %ld f evals)\n", o.check_tol,
+                check.error, check.seconds * 1e3, check.rhs);
+  } else {
+    std::printf("    SciPy Radau at %.0e: not run\n", o.check_tol);
+  }
+  std::printf("    Ossicle dopri5 at %.0e vs the exact solution: %.1e (%ld steps)\n", o.check_tol,
+              exact.error_of(dopri_check.t, samples_of(dopri_check)), dopri_check.steps);
+
+  // the work-precision table: every method at every tolerance
+  for (const std::string method : {"RK45", "DOP853", "LSODA", "BDF", "Radau"}) {
+    if (o.methods.find(method) == std::string::npos) continue;
     if (!have_scipy || !base["transient"].contains(method)) {
-      std::printf("  %-30s %7.0e %11s\n", (std::string("SciPy solve_ivp ") + method).c_str(), o.tol,
-                  have_scipy ? "failed" : "not run (no SciPy)");
+      std::printf("  SciPy %s: %s\n", method.c_str(), have_scipy ? "failed" : "not run (no SciPy)");
       continue;
     }
-    const auto& m = base["transient"][method];
-    TransientRow row{std::string("SciPy solve_ivp ") + method, o.tol};
-    row.seconds = m["median_s"];
-    row.cpu = m.value("cpu_s", NAN);
-    row.rhs = m["nfev"];
-    row.error = state_error(m["x"].get<Samples>(), reference);
-    // at equal accuracy: the fastest Ossicle run of the curve at least as accurate
-    double fastest = NAN;
-    for (const auto& c : curve)
-      if (c.error <= row.error && !(c.seconds >= fastest)) fastest = c.seconds;
-    print_transient_row(row, ratio_text(row.seconds / ours.seconds), ratio_text(row.cpu / ours.cpu),
-                        ratio_text(row.seconds / fastest));
+    for (const auto& m : base["transient"][method]) rows.push_back(baseline_row(method, m, exact));
   }
-  print_transient_row(gen, "", "", "");
-  std::printf("\n  Ossicle's work-precision curve (median of 3 runs each):\n");
-  std::sort(curve.begin(), curve.end(), [](const TransientRow& a, const TransientRow& b) { return a.tol > b.tol; });
-  for (const auto& c : curve)
-    std::printf("    tol %7.0e: %9.1f ms (cpu %7.1f ms), %7ld steps, error %8.1e\n", c.tol, c.seconds * 1e3,
-                c.cpu * 1e3, c.steps, c.error);
+  std::printf("\n  Work-precision, published model 3 (medians):\n");
+  print_transient_header();
+  std::string last;
+  for (const auto& r : rows) {
+    if (!last.empty() && r.solver != last) std::printf("\n");
+    last = r.solver;
+    print_transient_row(r, rows);
+  }
+  std::printf("\n");
+  print_transient_row(gen, {});
+
+  // the fastest run of each side that reaches a given accuracy (the aims of the
+  // integration work are stated at 1e-6 of each component's peak)
+  std::printf("\n  Fastest run with error <= threshold:\n");
+  for (double threshold : {1e-3, 1e-6, 1e-9}) {
+    const TransientRow* best[2] = {nullptr, nullptr};  // Ossicle, SciPy
+    for (const auto& r : rows)
+      if (r.failure.empty() && r.error <= threshold) {
+        const TransientRow*& b = best[r.ossicle ? 0 : 1];
+        if (!b || r.seconds < b->seconds) b = &r;
+      }
+    auto text = [](const TransientRow* r) {
+      if (!r) return std::string("none");
+      char b[96];
+      std::snprintf(b, sizeof b, "%s at %.0e, %.1f ms", r->solver.c_str(), r->tol, r->seconds * 1e3);
+      return std::string(b);
+    };
+    std::printf("    %.0e: Ossicle %-34s SciPy %s\n", threshold, text(best[0]).c_str(), text(best[1]).c_str());
+  }
+
   std::printf(
       "\n  error: worst over the state components of max|x - x_ref| / max|x_ref| on the output grid\n"
-      "  (x = q and u). ratio, cpu: SciPy's median wall (cpu) time / Ossicle's at the same tolerance;\n"
-      "  @acc: SciPy's median wall time / that of the fastest Ossicle run of the curve below whose\n"
-      "  error is no larger than SciPy's (speed at equal or better accuracy).\n"
-      "  f evals: right-hand-side evaluations. Ossicle's state also carries the input work and the\n"
-      "  dissipated energy (2 more components under error control). SciPy's right-hand side is\n"
-      "  x' = A x + e p(t) with A = [[0, I], [-M^-1 K, -M^-1 C]] precomputed (numpy), M the\n"
-      "  symmetric matrix of the printed M's upper triangle, as Ossicle's Cholesky factor reads it.\n"
-      "  (*) generated nonlinear model 3 (middle_ear_model_3, kappa8..10 = Mo8..10 = 0), against its\n"
-      "  own reference at %.0e; not the same equations as the rows above.\n",
-      o.reference_tol);
+      "  (x = q and u), x_ref the exact solution above. runs: repeats of the median (SciPy rows\n"
+      "  stop repeating after %.0f s). f evals: right-hand sides; jac, LU: SciPy's njev, nlu (LSODA\n"
+      "  reports its Jacobian evaluations in both). same: this row's wall time / Ossicle's at the\n"
+      "  same tolerance; @acc: this row's wall time / that of the fastest Ossicle run whose error\n"
+      "  is no larger (\"none\": no Ossicle run above is that accurate). Ossicle's state also\n"
+      "  carries the input work and the dissipated energy (2 more components under error\n"
+      "  control). SciPy's right-hand side is x' = A x + e p(t), A = [[0, I], [-M^-1 K, -M^-1 C]]\n"
+      "  precomputed (numpy), with the same symmetrized M, C, K as the runtime; LSODA, BDF and\n"
+      "  Radau get jac = A (constant: the ODE is linear).\n"
+      "  (*) generated nonlinear model 3 (middle_ear_model_3, kappa8..10 = Mo8..10 = 0), not the\n"
+      "  same equations as the rows above: its error is against its own dopri5 run at %.0e.\n",
+      o.budget_s, o.check_tol);
 
   // 2. sweep
   std::printf("\n2. Sweep: %d frequencies, 100 Hz - 10 kHz (log), published model 3, %zu outputs\n",
