@@ -158,13 +158,13 @@ TransientRow time_simulate(const std::string& solver, const Dynamics& model, con
 TransientRow baseline_row(const std::string& method, const nlohmann::json& m, const Reference& reference) {
   TransientRow row;
   row.solver = "SciPy " + method;
-  row.tol = m.value("tol", NAN);
+  row.tol = m["tol"].get<double>();
   if (m.contains("error")) {
     row.failure = m["error"].get<std::string>();
     return row;
   }
   row.seconds = m["median_s"];
-  row.cpu = m.value("cpu_s", NAN);
+  row.cpu = m.value("cpu_s", double(NAN));
   row.runs = static_cast<int>(m["times_s"].size());
   row.rhs = m["nfev"];
   row.jacobians = m.value("njev", -1L);
@@ -476,7 +476,7 @@ int main(int argc, char** argv) {
               o.points, all_outputs.size());
   const bool have_sweep = have_numpy && base.contains("sweep");
   const double numpy_s = have_sweep ? base["sweep"]["median_s"].get<double>() : NAN;
-  const double numpy_cpu = have_sweep ? base["sweep"].value("cpu_s", NAN) : NAN;
+  const double numpy_cpu = have_sweep ? base["sweep"].value("cpu_s", double(NAN)) : NAN;
   std::printf("  %-34s %9s %9s %9s %9s %9s\n", "method", "wall ms", "cpu ms", "vs direct", "vs numpy", "cpu");
   for (const auto& s : sweeps) {
     const std::string label = s.label + (s.method == "auto" ? " -> " + s.last.method : "");

@@ -54,7 +54,7 @@ def read_model(path):
     b[index["q1"]] = 60.0  # Ad, mm^2: force in mN per kPa on the eardrum particle
     # The symmetric parts, as the runtime loads them (m_4,10 = 35.301 against m_10,4 =
     # 35.3007 in the printed M): otherwise the two sides solve different equations
-    # (measured: the sweeps then differed by 2.8e-1 at the deep minima).
+    # (measured: the sweeps then differed by up to 2.8e-1, element-wise relative).
     def symmetric(A):
         return 0.5 * (A + A.T)
     return names, symmetric(matrix("M")), symmetric(matrix("C")), symmetric(matrix("K")), b
@@ -63,8 +63,8 @@ def read_model(path):
 def median_time(run, repeats, budget_s=None):
     """Median wall time, median CPU time of this process (less affected by other
     processes on a shared machine), every wall time, and the last result. Runs that
-    would take the total past budget_s (always at least one run) are not made: the slow explicit methods on
-    this stiff problem take seconds per run."""
+    would take the total past budget_s are not made (there is always one): the
+    explicit methods take seconds per run on this stiff problem."""
     times, cpu, result = [], [], None
     for _ in range(repeats):
         t0, c0 = time.perf_counter(), time.process_time()
