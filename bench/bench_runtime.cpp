@@ -421,7 +421,8 @@ int main(int argc, char** argv) {
   for (const std::string method : {"RK45", "DOP853", "LSODA", "BDF", "Radau"}) {
     if (o.methods.find(method) == std::string::npos) continue;
     if (!have_scipy || !base["transient"].contains(method)) {
-      std::printf("  SciPy %s: %s\n", method.c_str(), have_scipy ? "failed" : "not run (no SciPy)");
+      std::printf("  SciPy %s: %s\n", method.c_str(),
+                  have_scipy ? "failed" : o.baseline ? "not run (no SciPy)" : "not run (--no-baseline)");
       continue;
     }
     for (const auto& m : base["transient"][method]) rows.push_back(baseline_row(method, m, exact));
