@@ -23,6 +23,12 @@ if(NOT tomlplusplus_FOUND)
   add_library(tomlplusplus::tomlplusplus ALIAS PkgConfig::TOMLPP)
 endif()
 
+# Debian's interpreter, whose python3-numpy and python3-dev the Python module and its tests
+# use, rather than whichever python3 comes first on PATH (a pyenv shim, say)
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python 3 interpreter (tests, Python module)")
+endif()
+
 option(OSSICLE_BUILD_TESTS "Build the tests" ON)
 option(OSSICLE_BUILD_BENCH "Build the benchmarks" ON)
 
@@ -41,3 +47,5 @@ endif()
 if(OSSICLE_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+# after the tests: its tests are registered with them
+add_subdirectory(python)

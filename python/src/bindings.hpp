@@ -1,0 +1,43 @@
+// The Python module's pieces: a model as Python holds it (the runtime's Dynamics with one
+// parameter set), and the functions that add the kernels and the analyses to its class.
+// Everything here calls the runtime library the `ossicle` program is built from.
+#pragma once
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "dynamics.hpp"
+#include "output.hpp"
+#include "parameters.hpp"
+
+namespace ossicle::python {
+
+namespace py = pybind11;
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+// A model and the parameter values it runs at; immutable, so that with_parameters can
+// share the (possibly compiled) equations between the objects it returns.
+struct Model {
+  std::shared_ptr<const runtime::Dynamics> dynamics;
+  runtime::ParameterValues parameters;
+  std::string parameter_file;
+  std::vector<std::pair<std::string, std::string>> overrides;  // name, value as text
+
+  const runtime::Dynamics& d() const { return *dynamics; }
+  const double* p() const { return parameters.values.data(); }
+};
+
+// a table of the runtime's (what the CLI writes as CSV): column name → numpy array
+py::dict table_columns(const runtime::Table& t);
+// its columns' names, units and descriptions, in order
+py::list table_description(const runtime::Table& t);
+
+void bind_kernels(py::class_<Model>& c);
+void bind_analyses(py::module_& m, py::class_<Model>& c);
+
+}  // namespace ossicle::python

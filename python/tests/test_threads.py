@@ -1,0 +1,38 @@
+"""A long simulate releases the GIL: another Python thread runs meanwhile."""
+import threading
+import time
+import unittest
+
+import ossicle
+
+
+class Threads(unittest.TestCase):
+    def test_second_thread_progresses_during_simulate(self):
+        m = ossicle.open("model_2")
+        ticks = []
+        done = threading.Event()
+
+        def count():
+            while not done.is_set():
+                ticks.append(time.monotonic())
+                time.sleep(0.001)
+
+        t = threading.Thread(target=count)
+        t.start()
+        time.sleep(0.01)
+        start = time.monotonic()
+        try:
+            r = m.simulate(ossicle.Tone(1000, spl_db=100), duration_ms=100, dt_ms=0.01)
+        finally:
+            end = time.monotonic()
+            done.set()
+            t.join()
+        self.assertGreater(end - start, 0.2, "the run was too short to tell")
+        during = [x for x in ticks if start < x < end]
+        # with the GIL held the counter would not run at all until simulate returns
+        self.assertGreater(len(during), 0.25 * (end - start) / 0.001 * 0.2, (len(during), end - start))
+        self.assertGreater(len(r["t"]), 1000)
+
+
+if __name__ == "__main__":
+    unittest.main()
