@@ -4,6 +4,7 @@
 #include <pybind11/complex.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -69,7 +70,6 @@ Input waveform_arrays(const Array& t_ms, const Array& p_pa) {
 Input waveform_file(const std::string& path) { return {runtime::make_waveform(path), "--waveform " + path}; }
 
 Array vector(const std::vector<double>& v) { return Array(static_cast<py::ssize_t>(v.size()), v.data()); }
-Array vector(const Eigen::VectorXd& v) { return Array(v.size(), v.data()); }
 
 py::dict modes(const Model& m) {
   std::optional<runtime::ModalAnalysis> a;
@@ -101,7 +101,7 @@ py::dict modes(const Model& m) {
   }
   py::array_t<std::complex<double>> lambda(kd);
   Array fd(kd), fn(kd), zeta(kd);
-  std::vector<bool> overdamped;
+  py::list overdamped;
   std::vector<std::string> dlabels;
   for (py::ssize_t k = 0; k < kd; ++k) {
     const auto& d = a->damped[static_cast<size_t>(k)];
@@ -109,7 +109,7 @@ py::dict modes(const Model& m) {
     fd.mutable_at(k) = d.f_hz;
     fn.mutable_at(k) = d.f_natural_hz;
     zeta.mutable_at(k) = d.damping_ratio;
-    overdamped.push_back(d.overdamped);
+    overdamped.append(d.overdamped);
     dlabels.push_back(d.label);
   }
   py::dict r, dd;

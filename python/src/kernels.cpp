@@ -214,7 +214,10 @@ void bind_kernels(py::class_<Model>& c) {
           m.d().linearized(b.row(0), m.p(), M.data(), C.data(), K.data(), B.data());
           sys.n = n;
           sys.inputs = ni;
-          sys.M = M, sys.C = C, sys.K = K, sys.B = B.leftCols(ni);
+          sys.M = M;
+          sys.C = C;
+          sys.K = K;
+          sys.B = B.leftCols(ni);
           sys.exact = m.d().is_linear();
         }
         auto matrix = [](const Eigen::MatrixXd& x) {

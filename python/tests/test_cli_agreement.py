@@ -15,9 +15,9 @@ class CliAgreement(unittest.TestCase):
             assert_close(self, table[name], column, what="%s column %s" % (what, name))
 
     def test_modes_equal_cli_csv(self):
-        code, err, out = run_cli("modes", "model_2", "kappa9=0", "Ad=55")
+        code, err, out = run_cli("modes", "model_2", "kj=1000", "Ad=55")
         self.assertEqual(code, 0, err)
-        r = ossicle.open("model_2", kappa9=0, Ad=55).modes()
+        r = ossicle.open("model_2", kj=1000, Ad=55).modes()
         self.check_table(r["table"], read_csv(out, ".modes.csv"), "undamped modes")
         self.check_table(r["damped_table"], read_csv(out, ".modes.damped.csv"), "damped modes")
         assert_close(self, r["f_hz"], read_csv(out, ".modes.csv")["f"], what="f_hz array")

@@ -19,13 +19,13 @@ class Kernels(unittest.TestCase):
         cls.t = np.linspace(0, 1, 7)
 
     def test_names(self):
-        self.assertIn("model_2", self.m.name)
+        self.assertEqual(self.m.name, "middle_ear_model_2")
         self.assertEqual(self.m.speeds, ["d" + c for c in self.m.coordinates])
         self.assertIn("p", self.m.inputs)
         p = self.m.parameters
         self.assertEqual(len(p["names"]), len(p["values"]))
         self.assertEqual(set(p["sources"]), {"default"})
-        self.assertIn("model_2", ossicle.models())
+        self.assertIn("middle_ear_model_2", ossicle.models())
         self.assertIn("published:model_2", ossicle.models())
 
     def test_batched_equal_single(self):
@@ -79,7 +79,7 @@ class Kernels(unittest.TestCase):
 
     def test_with_parameters_leaves_original(self):
         p0 = self.m.parameters
-        m2 = self.m.with_parameters(kappa9=0, Ad=55)
+        m2 = self.m.with_parameters(kj=1000, Ad=55)
         i = p0["names"].index("Ad")
         self.assertEqual(m2.parameters["values"][i], 55.0)
         self.assertEqual(m2.parameters["sources"][i], "keyword argument")
@@ -88,7 +88,7 @@ class Kernels(unittest.TestCase):
         self.assertNotEqual(self.m.forcing(0, self.q[0], self.u[0], [1.0])[0],
                             m2.forcing(0, self.q[0], self.u[0], [1.0])[0])
         # overrides accumulate
-        m3 = m2.with_parameters(kappa9=1)
+        m3 = m2.with_parameters(kj=2000)
         self.assertEqual(m3.parameters["values"][i], 55.0)
 
 

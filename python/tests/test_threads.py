@@ -22,16 +22,18 @@ class Threads(unittest.TestCase):
         time.sleep(0.01)
         start = time.monotonic()
         try:
-            r = m.simulate(ossicle.Tone(1000, spl_db=100), duration_ms=100, dt_ms=0.01)
+            r = m.simulate(ossicle.Tone(1000, spl_db=100), duration_ms=500, dt_ms=0.01)
         finally:
             end = time.monotonic()
             done.set()
             t.join()
         self.assertGreater(end - start, 0.2, "the run was too short to tell")
         during = [x for x in ticks if start < x < end]
-        # with the GIL held the counter would not run at all until simulate returns
-        self.assertGreater(len(during), 0.25 * (end - start) / 0.001 * 0.2, (len(during), end - start))
-        self.assertGreater(len(r["t"]), 1000)
+        # with the GIL held the counter would not run at all until simulate returns; released,
+        # it ticks about once a millisecond (a tenth of that is asked, the machine is shared)
+        possible = (end - start) / 0.001
+        self.assertGreater(len(during), 0.1 * possible, (len(during), end - start))
+        self.assertEqual(len(r["t"]), 50001)
 
 
 if __name__ == "__main__":
