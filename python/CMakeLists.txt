@@ -1,28 +1,23 @@
-# The Python module `ossicle` (python/README in the top README's "Python" section):
+# The Python module `ossicle` (README.md, section "Python: `import ossicle`"):
 # pybind11 bindings over the same runtime library the `ossicle` program links, so that
 # nothing is computed twice. Built when Python 3 (interpreter and headers) and pybind11
 # are found; never under the sanitizers, whose runtime a stock interpreter cannot load
 # (an ASan module needs the interpreter started with LD_PRELOAD of libasan).
 find_package(Python3 COMPONENTS Interpreter Development)
 find_package(pybind11 CONFIG QUIET)
-if(Python3_Development_FOUND AND pybind11_FOUND AND NOT OSSICLE_SANITIZE)
+if(OSSICLE_SANITIZE)
+  message(STATUS "Python module: not built under OSSICLE_SANITIZE=${OSSICLE_SANITIZE} (a Python "
+                 "interpreter cannot load a sanitized module without LD_PRELOAD of the sanitizer runtime)")
+  return()
+endif()
+if(Python3_Development_FOUND AND pybind11_FOUND)
   set(ossicle_python_default ON)
 else()
   set(ossicle_python_default OFF)
 endif()
 option(OSSICLE_PYTHON "Build the Python module ossicle (pybind11)" ${ossicle_python_default})
-if(OSSICLE_PYTHON AND OSSICLE_SANITIZE)
-  message(STATUS "Python module: OFF under OSSICLE_SANITIZE=${OSSICLE_SANITIZE} "
-                 "(a Python interpreter cannot load a sanitized module without LD_PRELOAD)")
-  set(OSSICLE_PYTHON OFF CACHE BOOL "Build the Python module ossicle (pybind11)" FORCE)
-endif()
 if(NOT OSSICLE_PYTHON)
-  if(OSSICLE_SANITIZE)
-    message(STATUS "Python module: not built under OSSICLE_SANITIZE (a Python interpreter "
-                   "cannot load a sanitized module without LD_PRELOAD)")
-  else()
-    message(STATUS "Python module: not built (needs python3-dev and pybind11-dev, or OSSICLE_PYTHON=OFF)")
-  endif()
+  message(STATUS "Python module: not built (needs python3-dev and pybind11-dev; or OSSICLE_PYTHON=OFF)")
   return()
 endif()
 if(NOT Python3_Development_FOUND OR NOT pybind11_FOUND)
