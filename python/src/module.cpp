@@ -130,6 +130,9 @@ PYBIND11_MODULE(_ossicle, mod) {
       "Ossicle's runtime from Python: models (built-in, published:<id> or a model file), their "
       "kernels vectorized over a leading batch axis, and analyses (modes, frequency response, "
       "transients) as numpy arrays. Every call runs the C++ library the `ossicle` program uses.";
+  py::class_<Model> c(mod, "Model",
+                      "A model with one parameter set (immutable: with_parameters returns a new one). "
+                      "Arrays are in the model's units (mg-mm-ms for the middle-ear models).");
   mod.def("models", &ossicle::python::models,
           "models() -> list[str]\n\nThe built-in models and the published equations "
           "(published:<id>) that ossicle.open accepts; a model file's path is accepted too.");
@@ -143,9 +146,6 @@ PYBIND11_MODULE(_ossicle, mod) {
           "Raises ValueError with the CLI's message on an unknown model, a bad model file "
           "(file:line), an unknown parameter or a parameter set that is not physical.");
 
-  py::class_<Model> c(mod, "Model",
-                      "A model with one parameter set (immutable: with_parameters returns a new one). "
-                      "Arrays are in the model's units (mg-mm-ms for the middle-ear models).");
   c.def_property_readonly("name", [](const Model& m) { return m.d().info().name; }, "the model's name");
   c.def_property_readonly("info", &ossicle::python::info,
                           "what the model is and where it came from (kind, source file, content hash, ...)");

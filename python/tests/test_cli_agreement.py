@@ -1,10 +1,11 @@
 """Python results equal the CSV files the `ossicle` program writes for the same command."""
+import os
 import unittest
 
 import numpy as np
 
 import ossicle
-from support import assert_close, read_csv, run_cli
+from support import SOURCE_DIR, assert_close, read_csv, run_cli
 
 
 class CliAgreement(unittest.TestCase):
@@ -21,6 +22,15 @@ class CliAgreement(unittest.TestCase):
         self.check_table(r["table"], read_csv(out, ".modes.csv"), "undamped modes")
         self.check_table(r["damped_table"], read_csv(out, ".modes.damped.csv"), "damped modes")
         assert_close(self, r["f_hz"], read_csv(out, ".modes.csv")["f"], what="f_hz array")
+
+    def test_model_file_modes_equal_cli_csv(self):
+        # a user's model file, generated, compiled and cached as the CLI does
+        path = os.path.join(SOURCE_DIR, "tests", "models", "cart_pendulum.toml")
+        code, err, out = run_cli("modes", path)
+        self.assertEqual(code, 0, err)
+        m = ossicle.open(path)
+        self.assertEqual(m.info["kind"], "user")
+        self.check_table(m.modes()["table"], read_csv(out, ".modes.csv"), "model file modes")
 
     def test_freq_equals_cli_csv(self):
         code, err, out = run_cli("freq", "model_2", "--from", "100", "--to", "10000", "--points", "50")
