@@ -28,11 +28,12 @@ class Threads(unittest.TestCase):
             done.set()
             t.join()
         self.assertGreater(end - start, 0.2, "the run was too short to tell")
-        during = [x for x in ticks if start < x < end]
-        # with the GIL held the counter would not run at all until simulate returns; released,
-        # it ticks about once a millisecond (a tenth of that is asked, the machine is shared)
-        possible = (end - start) / 0.001
-        self.assertGreater(len(during), 0.1 * possible, (len(during), end - start))
+        # With the GIL held the counter could not tick from the call's start until the
+        # integration is over (most of the call); released, it ticks about once a millisecond.
+        # The longest pause of the counter during the call tells the two apart.
+        during = [start] + [x for x in ticks if start < x < end] + [end]
+        longest = max(b - a for a, b in zip(during, during[1:]))
+        self.assertLess(longest, 0.3 * (end - start), (longest, end - start, len(during)))
         self.assertEqual(len(r["t"]), 50001)
 
 
