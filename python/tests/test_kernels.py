@@ -49,10 +49,14 @@ class Kernels(unittest.TestCase):
     def test_points_batched(self):
         m = ossicle.open("triple_pendulum")
         q = np.random.default_rng(2).standard_normal((5, len(m.coordinates)))
-        P = m.point_positions(q)
+        u = np.random.default_rng(3).standard_normal((5, len(m.coordinates)))
+        P, W, G = m.point_positions(q), m.point_velocities(q, u), m.velocity_terms(q, u)
         self.assertEqual(P.shape, (5, len(m.points), 3))
         for k in range(5):
             np.testing.assert_array_equal(P[k], m.point_positions(q[k]))
+            np.testing.assert_array_equal(W[k], m.point_velocities(q[k], u[k]))
+            np.testing.assert_array_equal(G[k], m.velocity_terms(q[k], u[k]))
+        self.assertGreater(np.abs(G).max(), 0)  # a pendulum has centripetal terms
 
     def test_large_batch(self):
         q = np.zeros((100000, len(self.m.coordinates)))
