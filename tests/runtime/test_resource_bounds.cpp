@@ -249,7 +249,7 @@ TEST(SweepFileLines, ModelChecksNameTheLine) {
        "s.toml:3: calibration: 'B4' is neither a coordinate nor a point of two_mass_chain"},
       {head + "[analysis]\nkind = \"transient\"\nsignal = \"tone\"\nfor = \"1e9ms\"\n[[axes]]\nname = \"frequency\"\nvalues = [1000]\n",
        "s.toml:6: the run over 1e+09 ms needs at least"},
-      {head + "[analysis]\nkind = \"joint_map\"\nlocked = [\"x1\"]\nperiods = 1e6\n[[axes]]\nname = \"frequency\"\nvalues = [100, 1000]\n",
+      {head + "[analysis]\nkind = \"joint_map\"\nlocked = [\"x1\"]\nperiods = 1e8\n[[axes]]\nname = \"frequency\"\nvalues = [100, 1000]\n",
        "s.toml:6: the run over"},
   };
   for (const auto& [text, message] : cases) {
