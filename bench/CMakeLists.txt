@@ -21,7 +21,7 @@ target_link_libraries(bench_chain PRIVATE ossicle_generator nlohmann_json::nlohm
 target_compile_definitions(bench_chain PRIVATE OSSICLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ossicle_warnings(bench_chain)
 
-# The runtime's benchmark (issue 4): model 3's transient and frequency sweep against
+# The runtime's benchmark: model 3's transient and frequency sweep against
 # SciPy and numpy (bench/scipy_runtime.py, run with Debian's /usr/bin/python3).
 # Run: build/bench/bench_runtime (see its --help).
 add_executable(bench_runtime bench_runtime.cpp)

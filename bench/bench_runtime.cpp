@@ -1,4 +1,4 @@
-// The runtime's benchmark (issue 4, "Benchmarks"): model 3 run by Ossicle against the
+// The runtime's benchmark (README "Benchmarks"): model 3 run by Ossicle against the
 // baselines a researcher would otherwise use, SciPy and numpy on the same equations
 // (bench/scipy_runtime.py, run as a subprocess in the same run):
 //  1. transient: 100 ms of the published linear equations of model 3 (thesis section

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The baseline of bench_runtime (issue 4): what a researcher without Ossicle would
+"""The baseline of bench_runtime: what a researcher without Ossicle would
 write to run the published linear equations of model 3 (thesis section 4.3.4) —
 SciPy's solve_ivp for the transient and a vectorised numpy.linalg.solve for the
 frequency sweep, on the same data file Ossicle reads (models/thesis/model_3.toml).
