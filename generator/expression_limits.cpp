@@ -148,6 +148,14 @@ std::string expression_text_problem(std::string_view text) {
       call.push_back(after_name);
       if (static_cast<int>(inside.size()) - 1 > max_nesting)
         return "parentheses are nested more than " + std::to_string(max_nesting) + " deep";
+      // GiNaC's reader takes a call with no arguments for "any number of them" and builds
+      // the function with none, which its eval then reads past (a crash, fuzz-found)
+      if (after_name) {
+        std::size_t next = i + 1;
+        skip_spaces(text, next);
+        if (next < text.size() && text[next] == ')')
+          return "a function called with no arguments at '" + cut(text.substr(0, next + 1)) + "'";
+      }
       if (after_name && ++calls > max_call_nesting)
         return "function calls are nested more than " + std::to_string(max_call_nesting) +
                " deep at '" + cut(text.substr(0, i + 1)) + "'";

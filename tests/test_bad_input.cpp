@@ -120,6 +120,7 @@ const BadCase kCases[] = {
     {"function_power", {"position of point 'G'", "its square", "more than 2000 terms"}},
     {"nested_functions", {"rotation angle of frame 'A'", "function calls are nested more than 8"}},
     {"mid_expansion", {"position of point 'G'", "its square", "more than 2000 terms"}},
+    {"function_without_arguments", {"position of point 'G'", "no arguments", "atanh()"}},
     // Free text reaches the generated code's comments and strings: one printable line.
     {"description_newline",
      {"'description' of parameter 'm'", "control character U+000A", "\\x0A__attribute__"}},

@@ -37,6 +37,10 @@ TEST(ExpressionLimits, PathologicalTextIsRefusedWithTheReason) {
       {"2^2^2", "chained power"},
       {"((2^64)^64)^64", "powers of powers"},
       {"sin(x^16)^8", "powers of powers"},
+      {"sin()", "no arguments at 'sin()'"},
+      {"m*atanh( )", "no arguments"},
+      {"atan2()", "no arguments"},
+      {"sign ( )", "no arguments"},
   };
   for (const Case& c : kCases) {
     const std::string problem = expression_text_problem(c.text);
