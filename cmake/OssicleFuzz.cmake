@@ -33,6 +33,11 @@ function(ossicle_fuzz_instrument)
   endif()
 endfunction()
 
+# The fuzzers' seed under ctest: fixed, so that a run of the test suite is reproducible
+# and a finding can be replayed; 0 gives libFuzzer's own random seed each run. Longer
+# exploratory runs are for by hand: build-asan/tests/fuzz/fuzz_<name> -max_total_time=3600.
+set(OSSICLE_FUZZ_SEED 1 CACHE STRING "libFuzzer -seed for the Fuzz.* tests (0: random each run)")
+
 function(ossicle_fuzz_target name)
   cmake_parse_arguments(ARG "" "SECONDS;DICTIONARY" "LIBRARIES;SEEDS" ${ARGN})
   if(NOT OSSICLE_FUZZ)
@@ -55,7 +60,7 @@ function(ossicle_fuzz_target name)
     set(dictionary -dict=${PROJECT_SOURCE_DIR}/tests/fuzz/${ARG_DICTIONARY})
   endif()
   add_test(NAME Fuzz.${name}
-           COMMAND ${target} -max_total_time=${ARG_SECONDS} -timeout=5 -rss_limit_mb=2048
+           COMMAND ${target} -seed=${OSSICLE_FUZZ_SEED} -max_total_time=${ARG_SECONDS} -timeout=5 -rss_limit_mb=2048
                    -max_len=65536 -print_final_stats=1
                    ${dictionary} -artifact_prefix=${work}/
                    ${work}/corpus ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/${name} ${seeds})
