@@ -139,7 +139,10 @@ double parse_frequency_hz(const std::string& text) {
   else if (unit != "Hz" && !unit.empty())
     throw std::invalid_argument("frequency '" + text + "': unit must be Hz or kHz");
   if (!(x > 0)) throw std::invalid_argument("frequency '" + text + "': must be positive");
-  if (!std::isfinite(x)) throw std::invalid_argument("frequency '" + text + "': out of range");
+  // beyond this 2π f t overflows within a run's duration and the input is no longer a
+  // number (a fuzz-found burst at 1e308 Hz); it is far above any physical frequency
+  if (!std::isfinite(x) || x > 1e15)
+    throw std::invalid_argument("frequency '" + text + "': out of range (at most 1e15 Hz)");
   return x;
 }
 

@@ -190,7 +190,8 @@ const ErrorCase kCases[] = {
     // runs that could never finish, refused before they start (the estimate in the message)
     {"SimRunTooLong", "sim published:model_2 --tone 1kHz@80dB --for 1e9ms --out {out}", "the run over 1e+09 ms needs at least 1.01e+11 integrator steps"},
     {"SimStiffParameter", "sim model_3 kj=1e18 --tone 1kHz@100dB --for 10ms --out {out}", "eigenvalue at"},
-    {"SimToneFrequencyHuge", "sim published:model_2 --tone 1e300Hz@100dB --for 10ms --out {out}", "a 1e+300 Hz input needs at least"},
+    {"SimToneFrequencyHuge", "sim published:model_2 --tone 1e12Hz@100dB --for 10ms --out {out}", "a 1e+12 Hz input needs at least"},
+    {"SimToneFrequencyBeyondRange", "sim published:model_2 --tone 1e300Hz@100dB --for 10ms --out {out}", "out of range (at most 1e15 Hz)"},
     {"SimStepRateTooHigh", "sim model_3 --tone 1000000Hz@100dB --for 500ms --out {out}", "at this rate the run needs about"},
     {"SweepRunTooLong", "sweep {dir}/sweep_long.toml --out {out}", "sweep_long.toml:6: the run over 1e+09 ms needs at least"},
     {"SweepPeriodsTooMany", "sweep {dir}/sweep_periods.toml --out {out}", "sweep_periods.toml:5: the run over"},

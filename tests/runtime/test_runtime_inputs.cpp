@@ -101,7 +101,10 @@ TEST(Inputs, NonFiniteNumbersAndQuantitiesAreRefused) {
   };
   EXPECT_EQ(message(parse_pressure_pa, "7000dB"), "pressure '7000dB': out of range");
   EXPECT_EQ(message(parse_tone_amplitude_pa, "1.7e308Pa"), "pressure '1.7e308Pa': out of range");
-  EXPECT_EQ(message(parse_frequency_hz, "1e308kHz"), "frequency '1e308kHz': out of range");
+  EXPECT_EQ(message(parse_frequency_hz, "1e308kHz"), "frequency '1e308kHz': out of range (at most 1e15 Hz)");
+  // finite, but 2π f t would overflow within a run: the input would not be a number
+  EXPECT_EQ(message(parse_frequency_hz, "1e308Hz"), "frequency '1e308Hz': out of range (at most 1e15 Hz)");
+  EXPECT_TRUE(std::isfinite(make_burst("1e15Hz@1dB:4ms")->at(2.5e-3)));
   // between two huge samples of opposite sign the pressure stays finite
   const auto w = parse_waveform("0,1.7e308\n1,-1.7e308\n", "big.csv");
   EXPECT_TRUE(std::isfinite(w->at(0.5e-3)));
